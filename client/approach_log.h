@@ -1,0 +1,53 @@
+// Reader of the approach-log CSV format (shared/datasets/FORMAT.md) into proto
+// problems. One reader for the local CLI, the gRPC client and the benchmarks.
+#ifndef TCPCAL_CLIENT_APPROACH_LOG_H_
+#define TCPCAL_CLIENT_APPROACH_LOG_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "tcpcal/v1/calibration.pb.h"
+
+namespace tcpcal {
+
+// One problem of a log: the rows sharing a (robot, tool) pair.
+struct LogProblem {
+  // robot, tool, source (the file name) and the poses that parsed, each
+  // pose's source set to "FILE:LINE". Positions are converted to mm.
+  v1::Problem problem;
+  // One message per malformed row of this problem, each naming the file,
+  // the line (1-based, counting every line) and the column:
+  //   "nan.csv:3: column x: 'nan' is not a finite number"
+  // Non-empty means the problem must be reported as INVALID_INPUT.
+  std::vector<std::string> errors;
+};
+
+struct ApproachLog {
+  // Problems in order of first appearance in the file.
+  std::vector<LogProblem> problems;
+  // Number of data rows read (all problems), good and bad.
+  int row_count = 0;
+  // True after a "# angle unit: rad" comment before the header ("deg" or no
+  // comment: false). It is the unit of joint columns (j1..jN), which are not
+  // read yet; a,b,c and w,p,r are always degrees and rx,ry,rz radians, and a
+  // comment contradicting those refuses the file.
+  bool joint_angles_in_rad = false;
+};
+
+// Parses a whole log. Returns an INVALID_ARGUMENT status naming the file (and
+// the line or "header") when the file as a whole is refused: not text, no
+// header, a header without a complete orientation set or with two, unknown
+// length unit, no data rows. Row errors never refuse the file: they go to
+// the row's problem.
+absl::StatusOr<ApproachLog> ParseApproachLog(std::string_view text,
+                                             std::string_view file_name);
+
+// Reads and parses the file at path; NOT_FOUND / PERMISSION_DENIED-style
+// errors name the path.
+absl::StatusOr<ApproachLog> ReadApproachLog(const std::string& path);
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_CLIENT_APPROACH_LOG_H_

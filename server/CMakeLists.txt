@@ -1,0 +1,11 @@
+# The engine edge: proto <-> solver conversion and parallel batch solving,
+# shared by the local CLI and the gRPC service.
+add_library(tcpcal_engine
+  batch.cc
+  convert.cc
+)
+add_library(tcpcal::engine ALIAS tcpcal_engine)
+target_include_directories(tcpcal_engine PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tcpcal_engine
+  PUBLIC tcpcal::proto tcpcal::solver Threads::Threads
+)

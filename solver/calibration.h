@@ -1,0 +1,186 @@
+// The TCP calibration engine: problem in, options in, result out.
+//
+// Model (see DESIGN.md). Unknowns: the TCP t = tcp_in_flange and one pin
+// q_g = pin_in_world per approach group g. A tool pose i of group g, recorded
+// as world_from_flange = [R_i p_i], gives the tip miss
+//
+//     e_i = R_i t + p_i - q_g          (mm, world frame),
+//
+// a reference-tool pose gives e_j = R_j t_ref + p_j - q_g, and with a
+// measured pin q the pin is a constant. Under isotropic Gaussian touch errors
+// minimising sum rho(|e_i|^2) is maximum likelihood for rho(s) = s; robust
+// losses survive mis-touches. The paper's pairwise form (A_j - A_i) r = 0 is
+// the difference of two such equations of one group.
+//
+// Everything here is thread-compatible: Solve() has no shared state, so any
+// number of problems can be solved in parallel.
+#ifndef TCPCAL_SOLVER_CALIBRATION_H_
+#define TCPCAL_SOLVER_CALIBRATION_H_
+
+#include <Eigen/Core>
+#include <atomic>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace tcpcal {
+
+enum class PoseRole { kTool, kReference };
+
+// One recorded approach.
+struct FlangePose {
+  // world_from_flange rotation (validated: orthonormal, det +1).
+  Eigen::Matrix3d world_from_flange_rotation = Eigen::Matrix3d::Identity();
+  // Flange origin in the world frame, mm.
+  Eigen::Vector3d flange_in_world = Eigen::Vector3d::Zero();
+  // Approach group: all poses of a group touch the same pin.
+  int group = 0;
+  PoseRole role = PoseRole::kTool;
+};
+
+enum class Method {
+  kMultiApproach,  // TCP and one pin per group estimated from the poses.
+  kBaseTool,       // Reference poses with a known TCP fix the pins.
+  kDirectCad,      // The TCP is given; nothing to estimate.
+  kDirectMeasured  // The pin's world position is known: t = A^-1 q, averaged.
+};
+
+enum class LossType { kNone, kHuber, kCauchy, kSoftL1, kTukey };
+enum class Formulation { kPivot, kPairwise };
+
+// A TCP with an optional uncertainty.
+struct TcpPrior {
+  Eigen::Vector3d tcp_in_flange = Eigen::Vector3d::Zero();
+  // Covariance, mm^2. Zero: no uncertainty given (a CAD value taken as is).
+  Eigen::Matrix3d covariance_mm2 = Eigen::Matrix3d::Zero();
+};
+
+struct Problem {
+  std::vector<FlangePose> poses;
+  Method method = Method::kMultiApproach;
+  // kBaseTool: the reference tool's TCP, with optional covariance (zero =
+  // exact).
+  std::optional<TcpPrior> reference_tcp;
+  // kDirectMeasured: the pin tip's measured world position, mm.
+  std::optional<Eigen::Vector3d> pin_in_world;
+  // kDirectCad: the given TCP. Other methods: a prior on the TCP when its
+  // covariance is non-zero (ignored otherwise).
+  std::optional<TcpPrior> cad_tcp;
+};
+
+struct SolveOptions {
+  Formulation formulation = Formulation::kPivot;
+  // Robust loss on each pose's squared tip miss. Cauchy by default: it
+  // down-weights mis-touches of any size and costs ~3% efficiency on clean
+  // data.
+  LossType loss = LossType::kCauchy;
+  // Residual norm (mm) where the loss starts to down-weight. 0: from the
+  // data, kLossScaleSigmas * sigma (sigma given, or estimated robustly from
+  // the initial residuals as median(|e_i|) / 1.5382, the median of a 3D
+  // Gaussian miss distance being 1.5382 sigma).
+  double loss_scale_mm = 0.0;
+  // Touch noise per axis, mm. 0: estimated from the inlier residuals,
+  // sigma^2 = sum |e_i|^2 / (3 m - n) (m inlier poses, n unknowns).
+  double sigma_mm = 0.0;
+  // A pose is an outlier when |e_i| > outlier_threshold_sigma * sigma.
+  // 4.03 is sqrt of the 3-dof chi-square 99.9% point: about one clean pose
+  // in a thousand is flagged.
+  double outlier_threshold_sigma = 4.03;
+  // A direction of the TCP is unobservable when its singular value is below
+  // rank_tolerance times the largest.
+  double rank_tolerance = 1e-4;
+  // Warn when the largest angle between approach orientations is below this.
+  double min_orientation_spread_deg = 15.0;
+  int max_iterations = 100;
+  // Stop the Ceres refinement (SOLVER_ABORT) after this many seconds; 0: no
+  // limit. Lets a service honour deadlines.
+  double max_solver_time_s = 0.0;
+  // When set, the refinement stops as soon as *cancel becomes true and the
+  // result is kFailed with message "cancelled". Not owned.
+  const std::atomic<bool>* cancel = nullptr;
+
+  // Returns false and fills *error when an option is out of range.
+  bool IsValid(std::string* error) const;
+};
+
+// The scale of the default robust loss in units of sigma.
+inline constexpr double kLossScaleSigmas = 3.0;
+
+enum class SolveStatus {
+  kNotSolved,        // Solve() was not run.
+  kOk,               // tcp_in_flange and its covariance are valid.
+  kUnderdetermined,  // See unobservable_directions_in_flange and message.
+  kInvalidInput,     // The problem is malformed; message says why.
+  kFailed            // Determined, but the solver did not converge.
+};
+
+struct PinResult {
+  int group = 0;
+  Eigen::Vector3d pin_in_world = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance_mm2 = Eigen::Matrix3d::Zero();
+};
+
+struct GroupResult {
+  int group = 0;
+  int pose_count = 0;
+  bool observable = false;
+  Eigen::Vector3d tcp_in_flange = Eigen::Vector3d::Zero();
+};
+
+struct SolveResult {
+  SolveStatus status = SolveStatus::kNotSolved;
+  std::string message = "Solve was not called";
+  std::vector<std::string> warnings;
+  Method method = Method::kMultiApproach;
+  Formulation formulation = Formulation::kPivot;
+
+  // Valid when status is kOk.
+  Eigen::Vector3d tcp_in_flange = Eigen::Vector3d::Zero();
+  // Covariance of tcp_in_flange, mm^2; has_covariance is false when it
+  // cannot be scaled (no redundancy and no sigma given).
+  Eigen::Matrix3d tcp_covariance_mm2 = Eigen::Matrix3d::Zero();
+  bool has_covariance = false;
+  std::vector<PinResult> pins;
+
+  // Unit vectors in the flange frame along which the TCP is not determined.
+  std::vector<Eigen::Vector3d> unobservable_directions_in_flange;
+  // Singular values of the TCP information, largest first, in sqrt(poses)
+  // units (a pure rotation spread; independent of sigma), and their ratio.
+  Eigen::Vector3d singular_values = Eigen::Vector3d::Zero();
+  double condition_number = 0.0;
+  double max_orientation_spread_deg = 0.0;
+
+  // Per pose, in input order: the 3D tip miss |e_i| (mm) and outlier flag.
+  std::vector<double> residual_mm;
+  std::vector<bool> is_outlier;
+  std::vector<int> outliers;
+  // Over the inliers: sqrt(mean |e_i|^2), mean |e_i| and max |e_i|, mm.
+  double rms_residual_mm = 0.0;
+  double mean_residual_mm = 0.0;
+  double max_residual_mm = 0.0;
+  int inlier_count = 0;
+
+  // Touch noise per axis behind the covariance and the outlier rule, mm.
+  double sigma_mm = 0.0;
+  bool sigma_estimated = false;
+  LossType loss = LossType::kNone;
+  double loss_scale_mm = 0.0;
+  int iterations = 0;
+
+  // Each group solved alone (only when there are several groups).
+  std::vector<GroupResult> group_results;
+  // RMS distance of the observable groups' TCPs from their mean, mm.
+  double group_spread_mm = 0.0;
+};
+
+// Solves one problem. Never throws; bad input is reported in the result.
+SolveResult Solve(const Problem& problem, const SolveOptions& options);
+
+const char* ToString(SolveStatus status);
+const char* ToString(LossType loss);
+const char* ToString(Method method);
+const char* ToString(Formulation formulation);
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_SOLVER_CALIBRATION_H_
