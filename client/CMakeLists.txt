@@ -14,7 +14,9 @@ add_library(tcpcal_cli
 )
 add_library(tcpcal::cli ALIAS tcpcal_cli)
 target_include_directories(tcpcal_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tcpcal_cli PUBLIC tcpcal::client tcpcal::engine)
+target_link_libraries(tcpcal_cli
+  PUBLIC tcpcal::client tcpcal::engine absl::strings absl::str_format
+)
 
 add_executable(tcpcal tcpcal_main.cc)
 target_link_libraries(tcpcal PRIVATE tcpcal::cli glog::glog)

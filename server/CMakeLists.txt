@@ -9,3 +9,4 @@ target_include_directories(tcpcal_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_engine
   PUBLIC tcpcal::proto tcpcal::solver Threads::Threads
 )
+target_link_libraries(tcpcal_engine PUBLIC absl::status absl::strings)

@@ -37,6 +37,8 @@ constexpr int kAllPairsMaxPoses = 32;
 // Above this many poses the orientation spread uses a farthest-point search.
 constexpr int kExactSpreadMaxPoses = 256;
 constexpr int kMaxIrlsIterations = 50;
+// Rounds of flagging outliers and re-solving without them.
+constexpr int kMaxRefitRounds = 5;
 
 std::string Printf(const char* format, ...)
     __attribute__((format(printf, 1, 2)));
@@ -258,12 +260,14 @@ class CancelCallback : public ceres::IterationCallback {
 };
 
 // The Ceres refinement of (t, pins) from the given start under the loss (on
-// the pose residuals, or on the pair residuals of the pairwise form).
+// the pose residuals, or on the pair residuals of the pairwise form),
+// leaving out the excluded poses.
 // Returns false with *error when Ceres fails or is cancelled.
 bool Refine(const Model& model, const ceres::LossFunction* loss,
-            double sigma_for_prior, const SolveOptions& options,
-            Eigen::Vector3d* tcp, std::vector<Eigen::Vector3d>* pins,
-            int* iterations, std::string* error) {
+            const std::vector<bool>& excluded, double sigma_for_prior,
+            const SolveOptions& options, Eigen::Vector3d* tcp,
+            std::vector<Eigen::Vector3d>* pins, int* iterations,
+            std::string* error) {
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
@@ -277,6 +281,7 @@ bool Refine(const Model& model, const ceres::LossFunction* loss,
   ceres::LossFunction* shared_loss = const_cast<ceres::LossFunction*>(loss);
   if (!model.pairs.empty()) {
     for (const RowPair& pair : model.pairs) {
+      if (excluded[pair.i] || excluded[pair.j]) continue;
       const ModelRow& a = model.rows[pair.i];
       const ModelRow& b = model.rows[pair.j];
       problem.AddResidualBlock(
@@ -286,7 +291,9 @@ bool Refine(const Model& model, const ceres::LossFunction* loss,
     }
   } else {
     using internal::FixedPivotResidual;
-    for (const ModelRow& row : model.rows) {
+    for (size_t i = 0; i < model.rows.size(); ++i) {
+      if (excluded[i]) continue;
+      const ModelRow& row = model.rows[i];
       switch (row.kind) {
         case RowKind::kTool:
           problem.AddResidualBlock(
@@ -603,26 +610,88 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   const bool pairwise = !model.pairs.empty();
   // A pair's difference of two tip misses has sqrt(2) times their spread.
   const double pair_ratio = std::sqrt(2.0);
-  std::vector<double> weights;  // per row (pivot) or per pair, for the end
-  std::vector<double> pose_weights(pose_count, 1.0);
+
+  // Outliers and sigma at the current estimate: a pose is an outlier when
+  // its tip miss exceeds the threshold times sigma; sigma is given, or
+  // estimated from the inliers as sum |e|^2 / (3 m - n), starting from the
+  // robust median estimate. (Pairwise: each group's pin is re-centred on
+  // its inliers before judging again.)
+  std::vector<bool> outlier(pose_count, false);
+  double sigma = options.sigma_mm;
+  auto recentre = [&] {
+    if (!pairwise) return;
+    std::vector<double> pose_weights(pose_count);
+    for (int i = 0; i < pose_count; ++i) pose_weights[i] = !outlier[i];
+    pins = internal::PinsAt(model, unweighted, tcp, pose_weights);
+    norms = ResidualNorms(model, tcp, pins);
+  };
+  auto flag = [&](double s) {
+    for (int i = 0; i < pose_count; ++i) {
+      outlier[i] = norms[i] > options.outlier_threshold_sigma * s;
+    }
+    recentre();
+  };
+  auto inlier_sigma = [&] {
+    double sum = 0.0;
+    int inliers = 0;
+    for (int i = 0; i < pose_count; ++i) {
+      if (!outlier[i]) {
+        sum += norms[i] * norms[i];
+        ++inliers;
+      }
+    }
+    const int dof = 3 * inliers - unknowns +
+                    3 * static_cast<int>(observability.unobservable.size());
+    return dof > 0 ? std::sqrt(sum / dof) : -1.0;
+  };
+  auto flag_outliers = [&] {
+    std::fill(outlier.begin(), outlier.end(), false);
+    recentre();
+    if (sigma_given) {
+      flag(sigma);
+      return;
+    }
+    flag(RobustSigma(norms, unknowns));
+    for (int pass = 0; pass < 2; ++pass) {
+      sigma = inlier_sigma();
+      if (sigma < 0.0) break;
+      flag(sigma);
+    }
+    sigma = inlier_sigma();
+  };
+
+  // Weights of the final estimate, per row (pivot) or per pair: 1 for plain
+  // least squares, rho'(|e|^2) under a robust loss, 0 for excluded outliers.
+  std::vector<double> weights;
   if (options.loss != LossType::kNone) {
     // Robust start and scale, in closed form: Huber IRLS re-estimating sigma
-    // from the median residual each round; then IRLS under the chosen loss
-    // at that fixed scale, which brings the start into Ceres' final basin so
-    // that the refinement converges in a step or two.
+    // from the median residual each round; then IRLS under the chosen loss.
+    // Then the outliers are flagged, left out, and sigma and the loss scale
+    // re-estimated from the inliers, until the inlier set is stable. Ceres
+    // refines the last of these, which puts it in its final basin so that
+    // it converges in a step or two.
+    std::vector<bool> excluded(pose_count, false);
+    auto pair_excluded = [&](size_t k) {
+      return excluded[model.pairs[k].i] || excluded[model.pairs[k].j];
+    };
     double sigma_hat =
         sigma_given ? options.sigma_mm : RobustSigma(norms, unknowns);
     auto loss_scale = [&] {
       return options.loss_scale_mm > 0.0
                  ? options.loss_scale_mm
-                 : std::max(kLossScaleSigmas * sigma_hat, kMinLossScaleMm);
+                 : std::max(LossScaleSigmas(options.loss) * sigma_hat,
+                            kMinLossScaleMm);
     };
     auto irls = [&](auto weight_of, bool update_sigma) {
       for (int round = 0; round < kMaxIrlsIterations; ++round) {
         const double scale =
             pairwise ? loss_scale() * pair_ratio : loss_scale();
         std::vector<double> w = pairwise ? PairNorms(model, tcp) : norms;
-        for (double& r : w) r = weight_of(r, scale);
+        for (size_t k = 0; k < w.size(); ++k) {
+          w[k] = (pairwise ? pair_excluded(k) : excluded[k])
+                     ? 0.0
+                     : weight_of(w[k], scale);
+        }
         const ReducedSystem system = BuildReducedSystem(model, w);
         const Eigen::Vector3d next = internal::SolveTcp(
             model, system, sigma_for_prior, options.rank_tolerance);
@@ -638,90 +707,45 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
     };
     irls([](double r, double scale) { return r <= scale ? 1.0 : scale / r; },
          true);
+    std::unique_ptr<ceres::LossFunction> loss;
+    auto chosen_loss_irls = [&] {
+      loss = MakeLoss(options.loss,
+                      pairwise ? loss_scale() * pair_ratio : loss_scale());
+      irls([&](double r, double) { return LossWeight(loss.get(), r * r); },
+           false);
+    };
+    chosen_loss_irls();
+    for (int round = 0; round < kMaxRefitRounds; ++round) {
+      flag_outliers();
+      if (outlier == excluded) break;
+      excluded = outlier;
+      if (!sigma_given && sigma > 0.0) sigma_hat = sigma;
+      chosen_loss_irls();
+    }
     result.loss_scale_mm = loss_scale();
-    const std::unique_ptr<ceres::LossFunction> loss =
-        MakeLoss(options.loss, result.loss_scale_mm);
-    const std::unique_ptr<ceres::LossFunction> pair_loss =
-        MakeLoss(options.loss, result.loss_scale_mm * pair_ratio);
-    const ceres::LossFunction* residual_loss =
-        pairwise ? pair_loss.get() : loss.get();
-    irls([&](double r, double) { return LossWeight(residual_loss, r * r); },
-         false);
-    if (!Refine(model, residual_loss, sigma_for_prior, options, &tcp, &pins,
-                &result.iterations, &error)) {
+    if (!Refine(model, loss.get(), excluded, sigma_for_prior, options, &tcp,
+                &pins, &result.iterations, &error)) {
       result.status = SolveStatus::kFailed;
       result.message = error;
       return result;
     }
-    if (pairwise) {
-      const std::vector<double> r = PairNorms(model, tcp);
-      weights.resize(r.size());
-      for (size_t k = 0; k < r.size(); ++k) {
-        weights[k] = LossWeight(pair_loss.get(), r[k] * r[k]);
-      }
-    } else {
-      norms = ResidualNorms(model, tcp, pins);
-      weights.resize(norms.size());
-      for (size_t i = 0; i < norms.size(); ++i) {
-        weights[i] = LossWeight(loss.get(), norms[i] * norms[i]);
-      }
+    const std::vector<double> r =
+        pairwise ? PairNorms(model, tcp) : ResidualNorms(model, tcp, pins);
+    weights.resize(r.size());
+    for (size_t k = 0; k < r.size(); ++k) {
+      weights[k] = (pairwise ? pair_excluded(k) : excluded[k])
+                       ? 0.0
+                       : LossWeight(loss.get(), r[k] * r[k]);
     }
-  }
-
-  // Outliers and sigma: a pose is an outlier when its tip miss exceeds the
-  // threshold times sigma; sigma is given, or estimated from the inliers as
-  // sum |e|^2 / (3 m - n), starting from the robust median estimate.
-  std::vector<bool> outlier(pose_count, false);
-  double sigma = options.sigma_mm;
-  auto flag = [&](double s) {
-    for (int i = 0; i < pose_count; ++i) {
-      outlier[i] = norms[i] > options.outlier_threshold_sigma * s;
-    }
-  };
-  auto inlier_sigma = [&]() {
-    double sum = 0.0;
-    int inliers = 0;
-    for (int i = 0; i < pose_count; ++i) {
-      if (!outlier[i]) {
-        sum += norms[i] * norms[i];
-        ++inliers;
-      }
-    }
-    const int dof = 3 * inliers - unknowns +
-                    3 * static_cast<int>(observability.unobservable.size());
-    return dof > 0 ? std::sqrt(sum / dof) : -1.0;
-  };
-  if (pairwise) {
-    pins = internal::PinsAt(model, unweighted, tcp, {});
-    norms = ResidualNorms(model, tcp, pins);
-  }
-  if (sigma_given) {
-    flag(sigma);
+    if (!pairwise) norms = r;
   } else {
-    const double robust = RobustSigma(norms, unknowns);
-    flag(robust);
-    for (int pass = 0; pass < 2; ++pass) {
-      if (pairwise) {
-        // Re-centre each group's pin on its inliers before judging again.
-        for (int i = 0; i < pose_count; ++i) {
-          pose_weights[i] = outlier[i] ? 0.0 : 1.0;
-        }
-        pins = internal::PinsAt(model, unweighted, tcp, pose_weights);
-        norms = ResidualNorms(model, tcp, pins);
-      }
-      sigma = inlier_sigma();
-      if (sigma < 0.0) break;
-      flag(sigma);
-    }
-    sigma = inlier_sigma();
+    weights.assign(pairwise ? model.pairs.size() : model.rows.size(), 1.0);
   }
+  flag_outliers();
   result.sigma_estimated = !sigma_given;
 
   // Information and covariance of the final estimate, with the weights it
   // was computed with (0/1 for plain least squares on all poses).
-  if (weights.empty()) {
-    weights.assign(pairwise ? model.pairs.size() : model.rows.size(), 1.0);
-  }
   const ReducedSystem weighted = BuildReducedSystem(model, weights);
   const Observability final_observability =
       Analyse(weighted.information +
@@ -837,6 +861,10 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
     result.message += Printf(", %zu outlier(s)", result.outliers.size());
   }
   return result;
+}
+
+double LossScaleSigmas(LossType loss) {
+  return loss == LossType::kTukey ? 4.685 : 3.0;
 }
 
 const char* ToString(SolveStatus status) {

@@ -75,8 +75,8 @@ struct SolveOptions {
   // data.
   LossType loss = LossType::kCauchy;
   // Residual norm (mm) where the loss starts to down-weight. 0: from the
-  // data, kLossScaleSigmas * sigma (sigma given, or estimated robustly from
-  // the initial residuals as median(|e_i|) / 1.5382, the median of a 3D
+  // data, LossScaleSigmas(loss) * sigma (sigma given, or estimated robustly
+  // from the initial residuals as median(|e_i|) / 1.5382, the median of a 3D
   // Gaussian miss distance being 1.5382 sigma).
   double loss_scale_mm = 0.0;
   // Touch noise per axis, mm. 0: estimated from the inlier residuals,
@@ -103,8 +103,10 @@ struct SolveOptions {
   bool IsValid(std::string* error) const;
 };
 
-// The scale of the default robust loss in units of sigma.
-inline constexpr double kLossScaleSigmas = 3.0;
+// The default scale of a robust loss in units of sigma: 3 (Huber, Cauchy,
+// soft-L1), 4.685 for Tukey's biweight (its usual tuning; it rejects what
+// lies beyond, so it needs the wider scale not to cut clean touches).
+double LossScaleSigmas(LossType loss);
 
 enum class SolveStatus {
   kNotSolved,        // Solve() was not run.

@@ -1,0 +1,389 @@
+#include "client/cli.h"
+
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <optional>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "client/approach_log.h"
+#include "client/output.h"
+#include "server/batch.h"
+#include "server/convert.h"
+
+namespace tcpcal {
+namespace {
+
+constexpr char kVersion[] = "tcpcal 0.1.0";
+
+constexpr char kUsage[] = R"(tcpcal: tool centre point calibration
+
+usage:
+  tcpcal solve [options] FILE...   calibrate the approach logs in FILE...
+  tcpcal help [solve]              this text, or the options of solve
+  tcpcal --version
+
+Run `tcpcal solve --help` for the options of solve.
+)";
+
+constexpr char kSolveUsage[] = R"(usage: tcpcal solve [options] FILE...
+
+Reads approach logs (CSV, see FORMAT.md: one pose a row; rows sharing robot
+and tool form one problem) and prints each problem's TCP in the flange frame
+(mm) with its covariance, residuals, outliers and observability.
+
+method (default: multi-approach, several approaches of one pin per group):
+  --reference-tcp X,Y,Z[,SIGMA]  the reference tool's TCP (mm) for logs with
+                                 role=reference rows (base-tool method);
+                                 SIGMA: its standard deviation per axis (mm)
+  --pin X,Y,Z                    the pin tip's measured world position (mm):
+                                 the direct method, TCP = A^-1 pin, averaged
+  --cad-tcp X,Y,Z[,SIGMA]        a CAD TCP (mm). Without SIGMA it is taken as
+                                 given and the poses are not used; with SIGMA
+                                 (mm per axis) it is a prior for the solve
+  --robot NAME --tool NAME       name the problem when there is no FILE
+                                 (--cad-tcp alone) or the log has no columns
+estimation:
+  --loss NAME          none | huber | cauchy | soft_l1 | tukey (default cauchy)
+  --loss-scale MM      residual norm where the loss starts to down-weight
+                       (default: 3 sigma, sigma robustly estimated from the
+                       initial residuals as median distance / 1.5382)
+  --sigma MM           touch noise per axis, e.g. the robot's repeatability;
+                       default: estimated from the inlier residuals
+  --outlier-threshold K
+                       flag a pose as an outlier when its tip miss exceeds
+                       K sigma (default 4.03, the 3-dof chi-square 99.9% point)
+  --formulation NAME   pivot (default: TCP and one pin per group) | pairwise
+                       (the paper's (A_j - A_i) r = 0 over pose pairs)
+output:
+  --format NAME        text (default: a table) | json (the protobuf JSON of
+                       the batch response, every field printed)
+  --threads N          solver threads (default: all cores)
+  --quiet              no progress on stderr
+
+exit status: 0 every problem OK, 1 some problem not OK (underdetermined,
+invalid input, failed), 2 bad usage or a file refused as a whole.
+)";
+
+struct SolveFlags {
+  std::vector<std::string> files;
+  std::optional<std::vector<double>> reference_tcp;
+  std::optional<std::vector<double>> pin;
+  std::optional<std::vector<double>> cad_tcp;
+  std::string robot;
+  std::string tool;
+  v1::SolveOptions options;
+  bool json = false;
+  int threads = 0;
+  bool quiet = false;
+};
+
+bool ParseNumbers(const std::string& flag, const std::string& text,
+                  size_t min_count, size_t max_count,
+                  std::vector<double>* numbers, std::string* error) {
+  numbers->clear();
+  for (absl::string_view part : absl::StrSplit(text, ',')) {
+    double value;
+    if (!absl::SimpleAtod(part, &value) || !std::isfinite(value)) {
+      *error = absl::StrCat(flag, ": '", part, "' is not a finite number");
+      return false;
+    }
+    numbers->push_back(value);
+  }
+  if (numbers->size() < min_count || numbers->size() > max_count) {
+    *error =
+        absl::StrCat(flag, ": expected ",
+                     min_count == max_count ? "X,Y,Z" : "X,Y,Z or X,Y,Z,SIGMA",
+                     ", got '", text, "'");
+    return false;
+  }
+  if (numbers->size() == 4 && (*numbers)[3] < 0.0) {
+    *error = absl::StrCat(flag, ": SIGMA must be >= 0");
+    return false;
+  }
+  return true;
+}
+
+bool ParseNonNegative(const std::string& flag, const std::string& text,
+                      double* value, std::string* error) {
+  if (!absl::SimpleAtod(text, value) || !std::isfinite(*value) ||
+      *value < 0.0) {
+    *error = absl::StrCat(flag, ": '", text, "' is not a number >= 0");
+    return false;
+  }
+  return true;
+}
+
+// Returns false with *error on bad usage; *help when --help was asked.
+bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
+                     bool* help, std::string* error) {
+  *help = false;
+  for (size_t i = 0; i < args.size(); ++i) {
+    std::string arg = args[i];
+    if (arg == "--help" || arg == "-h") {
+      *help = true;
+      return true;
+    }
+    if (arg.rfind("--", 0) != 0 || arg == "--") {
+      if (arg == "--") {
+        for (++i; i < args.size(); ++i) flags->files.push_back(args[i]);
+        break;
+      }
+      flags->files.push_back(arg);
+      continue;
+    }
+    std::string value;
+    bool has_value = false;
+    const size_t eq = arg.find('=');
+    if (eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+      has_value = true;
+    }
+    auto take_value = [&]() -> bool {
+      if (has_value) return true;
+      if (i + 1 >= args.size()) {
+        *error = absl::StrCat(arg, " needs a value");
+        return false;
+      }
+      value = args[++i];
+      return true;
+    };
+    if (arg == "--quiet") {
+      flags->quiet = true;
+      continue;
+    }
+    if (!take_value()) return false;
+    std::vector<double> numbers;
+    double number = 0.0;
+    if (arg == "--reference-tcp") {
+      if (!ParseNumbers(arg, value, 3, 4, &numbers, error)) return false;
+      flags->reference_tcp = numbers;
+    } else if (arg == "--pin") {
+      if (!ParseNumbers(arg, value, 3, 3, &numbers, error)) return false;
+      flags->pin = numbers;
+    } else if (arg == "--cad-tcp") {
+      if (!ParseNumbers(arg, value, 3, 4, &numbers, error)) return false;
+      flags->cad_tcp = numbers;
+    } else if (arg == "--robot") {
+      flags->robot = value;
+    } else if (arg == "--tool") {
+      flags->tool = value;
+    } else if (arg == "--loss") {
+      static const std::pair<const char*, v1::Loss> kLosses[] = {
+          {"none", v1::LOSS_NONE},       {"huber", v1::LOSS_HUBER},
+          {"cauchy", v1::LOSS_CAUCHY},   {"soft_l1", v1::LOSS_SOFT_L1},
+          {"soft-l1", v1::LOSS_SOFT_L1}, {"tukey", v1::LOSS_TUKEY}};
+      bool found = false;
+      for (const auto& [name, loss] : kLosses) {
+        if (value == name) {
+          flags->options.set_loss(loss);
+          found = true;
+        }
+      }
+      if (!found) {
+        *error = absl::StrCat("--loss: '", value,
+                              "' is not one of none, huber, cauchy, soft_l1, "
+                              "tukey");
+        return false;
+      }
+    } else if (arg == "--loss-scale") {
+      if (!ParseNonNegative(arg, value, &number, error)) return false;
+      flags->options.set_loss_scale_mm(number);
+    } else if (arg == "--sigma") {
+      if (!ParseNonNegative(arg, value, &number, error)) return false;
+      flags->options.set_sigma_mm(number);
+    } else if (arg == "--outlier-threshold") {
+      if (!ParseNonNegative(arg, value, &number, error) || number == 0.0) {
+        *error = absl::StrCat(arg, ": '", value, "' is not a number > 0");
+        return false;
+      }
+      flags->options.set_outlier_threshold_sigma(number);
+    } else if (arg == "--formulation") {
+      if (value == "pivot") {
+        flags->options.set_formulation(v1::FORMULATION_PIVOT);
+      } else if (value == "pairwise") {
+        flags->options.set_formulation(v1::FORMULATION_PAIRWISE);
+      } else {
+        *error = absl::StrCat("--formulation: '", value,
+                              "' is not one of pivot, pairwise");
+        return false;
+      }
+    } else if (arg == "--format") {
+      if (value != "text" && value != "json") {
+        *error =
+            absl::StrCat("--format: '", value, "' is not one of text, json");
+        return false;
+      }
+      flags->json = value == "json";
+    } else if (arg == "--threads") {
+      if (!absl::SimpleAtoi(value, &flags->threads) || flags->threads < 0) {
+        *error = absl::StrCat("--threads: '", value, "' is not a count");
+        return false;
+      }
+    } else {
+      *error = absl::StrCat("unknown option ", arg);
+      return false;
+    }
+  }
+  if (flags->files.empty() && !flags->cad_tcp) {
+    *error = "no FILE given";
+    return false;
+  }
+  if (flags->pin && flags->reference_tcp) {
+    *error = "--pin and --reference-tcp are two different methods; give one";
+    return false;
+  }
+  return true;
+}
+
+v1::Vector3 ToVector(const std::vector<double>& v) {
+  v1::Vector3 out;
+  out.set_x(v[0]);
+  out.set_y(v[1]);
+  out.set_z(v[2]);
+  return out;
+}
+
+// Puts the command line's knowns and options into a problem read from a log.
+void ApplyFlags(const SolveFlags& flags, v1::Problem* problem) {
+  *problem->mutable_options() = flags.options;
+  if (problem->robot().empty()) problem->set_robot(flags.robot);
+  if (problem->tool().empty()) problem->set_tool(flags.tool);
+  if (flags.reference_tcp) {
+    *problem->mutable_reference_tcp() = ToVector(*flags.reference_tcp);
+    if (flags.reference_tcp->size() == 4) {
+      const double s2 = (*flags.reference_tcp)[3] * (*flags.reference_tcp)[3];
+      for (int i = 0; i < 9; ++i) {
+        problem->add_reference_tcp_covariance(i % 4 == 0 ? s2 : 0.0);
+      }
+    }
+  }
+  if (flags.pin) {
+    *problem->mutable_pin() = ToVector(*flags.pin);
+    problem->set_method(v1::METHOD_DIRECT_MEASURED);
+  }
+  if (flags.cad_tcp) {
+    v1::KnownTcp* cad = problem->mutable_cad_tcp();
+    *cad->mutable_tcp() = ToVector(*flags.cad_tcp);
+    const double sigma = flags.cad_tcp->size() == 4 ? (*flags.cad_tcp)[3] : 0.0;
+    cad->set_sigma_mm(sigma);
+    if (sigma == 0.0) problem->set_method(v1::METHOD_DIRECT_CAD);
+  }
+}
+
+// Progress on stderr for batches that take more than a second: one line
+// per second, and a last line.
+class Progress {
+ public:
+  Progress(std::ostream& err, bool enabled) : err_(err), enabled_(enabled) {}
+
+  void Update(int done, int total) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    if (elapsed < 1.0) return;
+    if (done < total && now - last_ < std::chrono::seconds(1)) return;
+    last_ = now;
+    err_ << "tcpcal: solved " << done << "/" << total << " problems ("
+         << (100 * done / total) << "%, " << static_cast<int>(elapsed)
+         << " s)\n";
+  }
+
+ private:
+  std::ostream& err_;
+  const bool enabled_;
+  const std::chrono::steady_clock::time_point start_ =
+      std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_ = start_;
+};
+
+int RunSolve(const std::vector<std::string>& args, std::ostream& out,
+             std::ostream& err) {
+  SolveFlags flags;
+  bool help = false;
+  std::string error;
+  if (!ParseSolveFlags(args, &flags, &help, &error)) {
+    err << "tcpcal solve: " << error << "\n"
+        << "Run `tcpcal solve --help` for usage.\n";
+    return kExitRefused;
+  }
+  if (help) {
+    out << kSolveUsage;
+    return kExitOk;
+  }
+  if (flags.cad_tcp && flags.cad_tcp->size() == 3 && !flags.files.empty()) {
+    err << "tcpcal solve: note: --cad-tcp without SIGMA is taken as given; "
+           "the poses of the logs are not used\n";
+  }
+  // Problems in file order; those with bad rows are answered without a solve.
+  std::vector<v1::Problem> problems;
+  std::vector<std::string> row_errors;
+  bool refused = false;
+  for (const std::string& file : flags.files) {
+    absl::StatusOr<ApproachLog> log = ReadApproachLog(file);
+    if (!log.ok()) {
+      err << "tcpcal solve: " << log.status().message() << "\n";
+      refused = true;
+      continue;
+    }
+    for (LogProblem& p : log->problems) {
+      problems.push_back(std::move(p.problem));
+      row_errors.push_back(absl::StrJoin(p.errors, "; "));
+    }
+  }
+  if (flags.files.empty()) {
+    problems.emplace_back();
+    row_errors.emplace_back();
+  }
+  for (v1::Problem& problem : problems) ApplyFlags(flags, &problem);
+
+  v1::BatchResponse response;
+  for (size_t i = 0; i < problems.size(); ++i) response.add_results();
+  Progress progress(err, !flags.quiet);
+  BatchOptions batch;
+  batch.threads = flags.threads;
+  batch.progress = [&progress](int done, int total) {
+    progress.Update(done, total);
+  };
+  ParallelFor(static_cast<int>(problems.size()), batch, [&](int i) {
+    *response.mutable_results(i) =
+        row_errors[i].empty() ? SolveProblem(problems[i])
+                              : InvalidInputResult(problems[i], row_errors[i]);
+  });
+
+  out << (flags.json ? ToJson(response) : ToTable(response));
+  if (refused) return kExitRefused;
+  for (const v1::Result& r : response.results()) {
+    if (r.status() != v1::STATUS_OK) return kExitNotOk;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int RunCli(const std::vector<std::string>& args, std::ostream& out,
+           std::ostream& err) {
+  if (args.empty()) {
+    err << kUsage;
+    return kExitRefused;
+  }
+  const std::string& command = args[0];
+  const std::vector<std::string> rest(args.begin() + 1, args.end());
+  if (command == "--help" || command == "-h" || command == "help") {
+    out << (!rest.empty() && rest[0] == "solve" ? kSolveUsage : kUsage);
+    return kExitOk;
+  }
+  if (command == "--version") {
+    out << kVersion << "\n";
+    return kExitOk;
+  }
+  if (command == "solve") return RunSolve(rest, out, err);
+  err << "tcpcal: unknown command '" << command << "'\n\n" << kUsage;
+  return kExitRefused;
+}
+
+}  // namespace tcpcal

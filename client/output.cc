@@ -1,0 +1,114 @@
+#include "client/output.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace tcpcal {
+
+std::string ToJson(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = true;
+  options.always_print_primitive_fields = true;
+  options.preserve_proto_field_names = true;
+  std::string json;
+  const auto status =
+      google::protobuf::util::MessageToJsonString(message, &json, options);
+  if (!status.ok()) {
+    // Only non-UTF-8 strings can fail here; say so rather than print junk.
+    return absl::StrCat("{\"error\": \"cannot print JSON: ",
+                        std::string(status.message()), "\"}\n");
+  }
+  if (json.empty() || json.back() != '\n') json += '\n';
+  return json;
+}
+
+std::string StatusName(v1::Status status) {
+  const std::string& name = v1::Status_Name(status);
+  return name.rfind("STATUS_", 0) == 0 ? name.substr(7) : name;
+}
+
+std::string ToTable(const v1::BatchResponse& response) {
+  std::string out;
+  size_t robot_width = 5, tool_width = 4;
+  for (const v1::Result& r : response.results()) {
+    robot_width = std::max(robot_width, r.robot().size());
+    tool_width = std::max(tool_width, r.tool().size());
+  }
+  const int rw = static_cast<int>(robot_width);
+  const int tw = static_cast<int>(tool_width);
+  absl::StrAppendFormat(
+      &out, "%-*s  %-*s  %-15s %10s %10s %10s  %7s %7s %7s  %7s %7s %5s %5s\n",
+      rw, "robot", tw, "tool", "status", "x [mm]", "y [mm]", "z [mm]", "sd x",
+      "sd y", "sd z", "rms", "max", "poses", "outl");
+  for (const v1::Result& r : response.results()) {
+    absl::StrAppendFormat(&out, "%-*s  %-*s  %-15s ", rw, r.robot(), tw,
+                          r.tool(), StatusName(r.status()));
+    if (r.status() == v1::STATUS_OK) {
+      absl::StrAppendFormat(&out, "%10.4f %10.4f %10.4f  ", r.tcp().x(),
+                            r.tcp().y(), r.tcp().z());
+      if (r.tcp_covariance_size() == 9) {
+        absl::StrAppendFormat(&out, "%7.4f %7.4f %7.4f  ",
+                              r.tcp_stddev_mm().x(), r.tcp_stddev_mm().y(),
+                              r.tcp_stddev_mm().z());
+      } else {
+        absl::StrAppendFormat(&out, "%7s %7s %7s  ", "-", "-", "-");
+      }
+      absl::StrAppendFormat(&out, "%7.4f %7.4f %5d %5d\n", r.rms_residual_mm(),
+                            r.max_residual_mm(), r.pose_count(),
+                            r.outliers_size());
+    } else {
+      absl::StrAppendFormat(
+          &out, "%10s %10s %10s  %7s %7s %7s  %7s %7s %5d %5s\n", "-", "-", "-",
+          "-", "-", "-", "-", "-", r.pose_count(), "-");
+    }
+  }
+  out +=
+      "(sd: standard deviation from the covariance; rms / max: RMS and "
+      "maximum 3D tip miss over the inlier poses; outl: poses flagged as "
+      "outliers)\n";
+  for (const v1::Result& r : response.results()) {
+    const std::string who = r.robot().empty() && r.tool().empty()
+                                ? r.source()
+                                : absl::StrCat(r.robot(), "/", r.tool());
+    const bool say_message = r.status() != v1::STATUS_OK ||
+                             r.warnings_size() > 0 || r.outliers_size() > 0 ||
+                             r.group_estimates_size() > 0;
+    if (!say_message) continue;
+    absl::StrAppendFormat(&out, "\n%s: %s: %s\n", who, StatusName(r.status()),
+                          r.message());
+    for (const std::string& w : r.warnings()) {
+      absl::StrAppendFormat(&out, "  warning: %s\n", w);
+    }
+    if (r.outliers_size() > 0) {
+      std::string list;
+      for (int i = 0; i < r.outliers_size(); ++i) {
+        absl::StrAppend(&list, i ? ", " : "", r.outliers(i));
+      }
+      absl::StrAppendFormat(&out, "  outlier poses: %s\n", list);
+    }
+    if (r.group_estimates_size() > 0) {
+      for (const v1::GroupEstimate& g : r.group_estimates()) {
+        if (g.observable()) {
+          absl::StrAppendFormat(
+              &out, "  group %d alone (%d poses): %.4f %.4f %.4f\n", g.group(),
+              g.pose_count(), g.tcp().x(), g.tcp().y(), g.tcp().z());
+        } else {
+          absl::StrAppendFormat(&out,
+                                "  group %d alone (%d poses): not determined\n",
+                                g.group(), g.pose_count());
+        }
+      }
+      absl::StrAppendFormat(&out,
+                            "  spread of the group estimates: %.4f mm RMS\n",
+                            r.group_spread_mm());
+    }
+  }
+  return out;
+}
+
+}  // namespace tcpcal

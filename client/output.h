@@ -1,0 +1,24 @@
+// Rendering of batch responses for people (a table) and programs (JSON).
+#ifndef TCPCAL_CLIENT_OUTPUT_H_
+#define TCPCAL_CLIENT_OUTPUT_H_
+
+#include <string>
+
+#include "tcpcal/v1/calibration.pb.h"
+
+namespace tcpcal {
+
+// The protobuf JSON mapping with proto field names and every field printed,
+// defaults included, followed by a newline.
+std::string ToJson(const google::protobuf::Message& message);
+
+// A readable table: one line per problem, then each problem's message,
+// warnings and outliers where there is something to say.
+std::string ToTable(const v1::BatchResponse& response);
+
+// "OK", "UNDERDETERMINED", ... without the enum prefix.
+std::string StatusName(v1::Status status);
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_CLIENT_OUTPUT_H_

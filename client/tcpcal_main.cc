@@ -1,0 +1,20 @@
+// tcpcal: the command-line client. See `tcpcal --help`.
+#include <glog/logging.h>
+
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "client/cli.h"
+
+int main(int argc, char** argv) {
+  google::InitGoogleLogging(argv[0]);
+  // Diagnostics of the libraries (Ceres, gRPC) only when they matter.
+  FLAGS_minloglevel = google::GLOG_ERROR;
+  FLAGS_logtostderr = true;
+  std::ios::sync_with_stdio(false);
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  const int code = tcpcal::RunCli(args, std::cout, std::cerr);
+  std::cout.flush();
+  return code;
+}

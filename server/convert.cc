@@ -1,0 +1,367 @@
+#include "server/convert.h"
+
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "solver/rotation.h"
+
+namespace tcpcal {
+namespace {
+
+absl::Status FieldError(const std::string& field, const std::string& what,
+                        const std::string& source = "") {
+  return absl::InvalidArgumentError(
+      source.empty() ? absl::StrCat(field, ": ", what)
+                     : absl::StrCat(field, ": ", what, " (", source, ")"));
+}
+
+bool Finite(const v1::Vector3& v) {
+  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
+
+Eigen::Vector3d ToEigen(const v1::Vector3& v) {
+  return Eigen::Vector3d(v.x(), v.y(), v.z());
+}
+
+void SetVector(const Eigen::Vector3d& v, v1::Vector3* out) {
+  out->set_x(v.x());
+  out->set_y(v.y());
+  out->set_z(v.z());
+}
+
+void SetMatrix(const Eigen::Matrix3d& m,
+               google::protobuf::RepeatedField<double>* out) {
+  out->Clear();
+  out->Reserve(9);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out->Add(m(r, c));
+  }
+}
+
+absl::Status ToRotation(const v1::Pose& pose, const std::string& field,
+                        Eigen::Matrix3d* rotation) {
+  std::string error;
+  bool ok = false;
+  std::string part;
+  switch (pose.orientation_case()) {
+    case v1::Pose::kQuaternion: {
+      const v1::Quaternion& q = pose.quaternion();
+      part = "quaternion";
+      ok = RotationFromQuaternion(q.w(), q.x(), q.y(), q.z(), rotation, &error);
+      break;
+    }
+    case v1::Pose::kKukaAbc: {
+      const v1::KukaAbc& e = pose.kuka_abc();
+      part = "kuka_abc";
+      ok = RotationFromKukaAbc(e.a(), e.b(), e.c(), rotation, &error);
+      break;
+    }
+    case v1::Pose::kFanucWpr: {
+      const v1::FanucWpr& e = pose.fanuc_wpr();
+      part = "fanuc_wpr";
+      ok = RotationFromFanucWpr(e.w(), e.p(), e.r(), rotation, &error);
+      break;
+    }
+    case v1::Pose::kRotationVector: {
+      const v1::Vector3& v = pose.rotation_vector();
+      part = "rotation_vector";
+      ok = RotationFromRotationVector(v.x(), v.y(), v.z(), rotation, &error);
+      break;
+    }
+    case v1::Pose::kMatrix: {
+      part = "matrix";
+      if (pose.matrix().m_size() != 9) {
+        error = absl::StrCat("has ", pose.matrix().m_size(),
+                             " numbers, expected 9 (row-major 3x3)");
+        break;
+      }
+      ok = RotationFromMatrix(pose.matrix().m().data(), rotation, &error);
+      break;
+    }
+    case v1::Pose::ORIENTATION_NOT_SET:
+      return FieldError(field, "no orientation set", pose.source());
+  }
+  if (!ok) return FieldError(field + "." + part, error, pose.source());
+  return absl::OkStatus();
+}
+
+absl::Status ToCovariance(const google::protobuf::RepeatedField<double>& c,
+                          const std::string& field, Eigen::Matrix3d* out) {
+  *out = Eigen::Matrix3d::Zero();
+  if (c.empty()) return absl::OkStatus();
+  if (c.size() != 9) {
+    return FieldError(field, absl::StrCat("has ", c.size(),
+                                          " numbers, expected 9 (row-major)"));
+  }
+  for (int i = 0; i < 9; ++i) {
+    if (!std::isfinite(c[i])) return FieldError(field, "not finite");
+    (*out)(i / 3, i % 3) = c[i];
+  }
+  return absl::OkStatus();
+}
+
+LossType ToLoss(v1::Loss loss) {
+  switch (loss) {
+    case v1::LOSS_NONE:
+      return LossType::kNone;
+    case v1::LOSS_HUBER:
+      return LossType::kHuber;
+    case v1::LOSS_SOFT_L1:
+      return LossType::kSoftL1;
+    case v1::LOSS_TUKEY:
+      return LossType::kTukey;
+    default:
+      return LossType::kCauchy;
+  }
+}
+
+v1::Loss FromLoss(LossType loss) {
+  switch (loss) {
+    case LossType::kNone:
+      return v1::LOSS_NONE;
+    case LossType::kHuber:
+      return v1::LOSS_HUBER;
+    case LossType::kCauchy:
+      return v1::LOSS_CAUCHY;
+    case LossType::kSoftL1:
+      return v1::LOSS_SOFT_L1;
+    case LossType::kTukey:
+      return v1::LOSS_TUKEY;
+  }
+  return v1::LOSS_UNSPECIFIED;
+}
+
+v1::Method FromMethod(Method method) {
+  switch (method) {
+    case Method::kMultiApproach:
+      return v1::METHOD_MULTI_APPROACH;
+    case Method::kBaseTool:
+      return v1::METHOD_BASE_TOOL;
+    case Method::kDirectCad:
+      return v1::METHOD_DIRECT_CAD;
+    case Method::kDirectMeasured:
+      return v1::METHOD_DIRECT_MEASURED;
+  }
+  return v1::METHOD_UNSPECIFIED;
+}
+
+v1::Status FromStatus(SolveStatus status) {
+  switch (status) {
+    case SolveStatus::kOk:
+      return v1::STATUS_OK;
+    case SolveStatus::kUnderdetermined:
+      return v1::STATUS_UNDERDETERMINED;
+    case SolveStatus::kInvalidInput:
+      return v1::STATUS_INVALID_INPUT;
+    case SolveStatus::kFailed:
+      return v1::STATUS_FAILED;
+    case SolveStatus::kNotSolved:
+      return v1::STATUS_UNSPECIFIED;
+  }
+  return v1::STATUS_UNSPECIFIED;
+}
+
+Method ResolveMethod(const v1::Problem& proto) {
+  switch (proto.method()) {
+    case v1::METHOD_MULTI_APPROACH:
+      return Method::kMultiApproach;
+    case v1::METHOD_BASE_TOOL:
+      return Method::kBaseTool;
+    case v1::METHOD_DIRECT_CAD:
+      return Method::kDirectCad;
+    case v1::METHOD_DIRECT_MEASURED:
+      return Method::kDirectMeasured;
+    default:
+      break;
+  }
+  if (proto.has_pin()) return Method::kDirectMeasured;
+  for (const v1::Pose& pose : proto.poses()) {
+    if (pose.role() == v1::POSE_ROLE_REFERENCE) return Method::kBaseTool;
+  }
+  if (proto.poses().empty() && proto.has_cad_tcp()) return Method::kDirectCad;
+  return Method::kMultiApproach;
+}
+
+}  // namespace
+
+absl::Status FromProto(const v1::Problem& proto, Problem* problem,
+                       SolveOptions* options) {
+  *problem = Problem();
+  *options = SolveOptions();
+  problem->method = ResolveMethod(proto);
+  problem->poses.resize(proto.poses_size());
+  for (int i = 0; i < proto.poses_size(); ++i) {
+    const v1::Pose& in = proto.poses(i);
+    const std::string field = absl::StrCat("poses[", i, "]");
+    if (!in.has_position()) {
+      return FieldError(field + ".position", "missing", in.source());
+    }
+    if (!Finite(in.position())) {
+      return FieldError(field + ".position", "not a finite number",
+                        in.source());
+    }
+    FlangePose& out = problem->poses[i];
+    out.flange_in_world = ToEigen(in.position());
+    absl::Status status =
+        ToRotation(in, field, &out.world_from_flange_rotation);
+    if (!status.ok()) return status;
+    out.group = in.group();
+    switch (in.role()) {
+      case v1::POSE_ROLE_TOOL:
+        out.role = PoseRole::kTool;
+        break;
+      case v1::POSE_ROLE_REFERENCE:
+        out.role = PoseRole::kReference;
+        break;
+      default:
+        return FieldError(field + ".role", "unknown role", in.source());
+    }
+  }
+  if (proto.has_reference_tcp()) {
+    if (!Finite(proto.reference_tcp())) {
+      return FieldError("reference_tcp", "not a finite number");
+    }
+    TcpPrior reference;
+    reference.tcp_in_flange = ToEigen(proto.reference_tcp());
+    absl::Status status =
+        ToCovariance(proto.reference_tcp_covariance(),
+                     "reference_tcp_covariance", &reference.covariance_mm2);
+    if (!status.ok()) return status;
+    problem->reference_tcp = reference;
+  }
+  if (proto.has_pin()) {
+    if (!Finite(proto.pin())) return FieldError("pin", "not a finite number");
+    problem->pin_in_world = ToEigen(proto.pin());
+  }
+  if (proto.has_cad_tcp()) {
+    const v1::KnownTcp& cad = proto.cad_tcp();
+    if (!Finite(cad.tcp())) {
+      return FieldError("cad_tcp.tcp", "not a finite number");
+    }
+    if (!std::isfinite(cad.sigma_mm()) || cad.sigma_mm() < 0.0) {
+      return FieldError("cad_tcp.sigma_mm", "must be a finite number >= 0");
+    }
+    TcpPrior prior;
+    prior.tcp_in_flange = ToEigen(cad.tcp());
+    prior.covariance_mm2 =
+        cad.sigma_mm() * cad.sigma_mm() * Eigen::Matrix3d::Identity();
+    problem->cad_tcp = prior;
+  }
+  if (problem->method == Method::kDirectCad && !proto.has_cad_tcp()) {
+    return FieldError("cad_tcp", "the CAD method needs the CAD TCP");
+  }
+  if (problem->method != Method::kDirectCad && proto.poses().empty()) {
+    return FieldError("poses", "no poses");
+  }
+  const v1::SolveOptions& in = proto.options();
+  options->loss = ToLoss(in.loss());
+  options->loss_scale_mm = in.loss_scale_mm();
+  options->sigma_mm = in.sigma_mm();
+  options->formulation = in.formulation() == v1::FORMULATION_PAIRWISE
+                             ? Formulation::kPairwise
+                             : Formulation::kPivot;
+  if (in.outlier_threshold_sigma() != 0.0) {
+    options->outlier_threshold_sigma = in.outlier_threshold_sigma();
+  }
+  std::string error;
+  if (!options->IsValid(&error)) return FieldError("options", error);
+  return absl::OkStatus();
+}
+
+v1::Result InvalidInputResult(const v1::Problem& proto,
+                              const std::string& message) {
+  v1::Result result;
+  result.set_robot(proto.robot());
+  result.set_tool(proto.tool());
+  result.set_source(proto.source());
+  result.set_status(v1::STATUS_INVALID_INPUT);
+  result.set_message(message);
+  result.set_pose_count(proto.poses_size());
+  return result;
+}
+
+v1::Result ToProto(const v1::Problem& proto, const SolveResult& solved) {
+  v1::Result result;
+  result.set_robot(proto.robot());
+  result.set_tool(proto.tool());
+  result.set_source(proto.source());
+  result.set_status(FromStatus(solved.status));
+  result.set_message(solved.message);
+  for (const std::string& warning : solved.warnings) {
+    result.add_warnings(warning);
+  }
+  result.set_method(FromMethod(solved.method));
+  result.set_formulation(solved.formulation == Formulation::kPairwise
+                             ? v1::FORMULATION_PAIRWISE
+                             : v1::FORMULATION_PIVOT);
+  result.set_loss(FromLoss(solved.loss));
+  result.set_pose_count(proto.poses_size());
+  result.set_max_orientation_spread_deg(solved.max_orientation_spread_deg);
+  for (int k = 0; k < 3; ++k) {
+    result.add_singular_values(solved.singular_values[k]);
+  }
+  if (std::isfinite(solved.condition_number)) {
+    result.set_condition_number(solved.condition_number);
+  }
+  for (const Eigen::Vector3d& d : solved.unobservable_directions_in_flange) {
+    SetVector(d, result.add_unobservable_directions());
+  }
+  if (solved.status != SolveStatus::kOk) return result;
+
+  SetVector(solved.tcp_in_flange, result.mutable_tcp());
+  if (solved.has_covariance) {
+    SetMatrix(solved.tcp_covariance_mm2, result.mutable_tcp_covariance());
+    SetVector(solved.tcp_covariance_mm2.diagonal().cwiseMax(0.0).cwiseSqrt(),
+              result.mutable_tcp_stddev_mm());
+  }
+  for (int index : solved.outliers) result.add_outliers(index);
+  result.set_rms_residual_mm(solved.rms_residual_mm);
+  result.set_mean_residual_mm(solved.mean_residual_mm);
+  result.set_max_residual_mm(solved.max_residual_mm);
+  for (size_t i = 0; i < solved.residual_mm.size(); ++i) {
+    const v1::Pose& pose = proto.poses(i);
+    v1::PoseResidual* r = result.add_residuals();
+    r->set_index(static_cast<int>(i));
+    r->set_id(pose.id());
+    r->set_group(pose.group());
+    r->set_role(pose.role());
+    r->set_distance_mm(solved.residual_mm[i]);
+    r->set_outlier(solved.is_outlier[i]);
+  }
+  for (const PinResult& pin : solved.pins) {
+    v1::PinEstimate* p = result.add_pins();
+    p->set_group(pin.group);
+    SetVector(pin.pin_in_world, p->mutable_position());
+    if (solved.has_covariance && !pin.covariance_mm2.isZero(0.0)) {
+      SetMatrix(pin.covariance_mm2, p->mutable_covariance());
+    }
+  }
+  result.set_sigma_mm(solved.sigma_mm);
+  result.set_sigma_estimated(solved.sigma_estimated);
+  result.set_loss_scale_mm(solved.loss_scale_mm);
+  result.set_inlier_count(solved.inlier_count);
+  for (const GroupResult& g : solved.group_results) {
+    v1::GroupEstimate* e = result.add_group_estimates();
+    e->set_group(g.group);
+    e->set_pose_count(g.pose_count);
+    e->set_observable(g.observable);
+    if (g.observable) SetVector(g.tcp_in_flange, e->mutable_tcp());
+  }
+  result.set_group_spread_mm(solved.group_spread_mm);
+  result.set_iterations(solved.iterations);
+  return result;
+}
+
+v1::Result SolveProblem(const v1::Problem& proto,
+                        const std::atomic<bool>* cancel) {
+  Problem problem;
+  SolveOptions options;
+  const absl::Status status = FromProto(proto, &problem, &options);
+  if (!status.ok()) {
+    return InvalidInputResult(proto, std::string(status.message()));
+  }
+  options.cancel = cancel;
+  return ToProto(proto, Solve(problem, options));
+}
+
+}  // namespace tcpcal
