@@ -1,0 +1,207 @@
+// Every stored dataset with a truth file, through the reader and the engine:
+// the expected status; for OK problems the TCP error within the chi-square
+// bound of the Cramer-Rao covariance; for underdetermined ones the reported
+// direction within 8 degrees of the truth; planted outliers all flagged.
+// Plus the real recordings against their published answers.
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "client/approach_log.h"
+#include "server/convert.h"
+
+namespace tcpcal {
+namespace {
+
+namespace fs = std::filesystem;
+using google::protobuf::Struct;
+using google::protobuf::Value;
+
+const fs::path kDatasets = fs::path(TCPCAL_SHARED_DIR) / "datasets";
+
+// Chi-square, 3 dof: p = 0.001 for single problems, 1e-5 for files of many.
+constexpr double kChi2P001 = 16.27;
+constexpr double kChi2P1e5 = 25.90;
+
+Struct ReadJson(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  Struct doc;
+  EXPECT_TRUE(
+      google::protobuf::util::JsonStringToMessage(text.str(), &doc).ok())
+      << path;
+  return doc;
+}
+
+Eigen::Vector3d Vec(const Value& list) {
+  const auto& v = list.list_value().values();
+  return Eigen::Vector3d(v[0].number_value(), v[1].number_value(),
+                         v[2].number_value());
+}
+
+Eigen::Vector3d Vec(const v1::Vector3& v) {
+  return Eigen::Vector3d(v.x(), v.y(), v.z());
+}
+
+std::vector<v1::Result> SolveFile(const fs::path& csv,
+                                  const Struct* first_truth) {
+  absl::StatusOr<ApproachLog> log = ReadApproachLog(csv.string());
+  EXPECT_TRUE(log.ok()) << log.status();
+  std::vector<v1::Result> results;
+  if (!log.ok()) return results;
+  for (LogProblem& p : log->problems) {
+    EXPECT_TRUE(p.errors.empty()) << csv << ": " << p.errors.front();
+    if (first_truth != nullptr &&
+        first_truth->fields().count("reference_tcp") > 0) {
+      const Eigen::Vector3d ref =
+          Vec(first_truth->fields().at("reference_tcp"));
+      p.problem.mutable_reference_tcp()->set_x(ref.x());
+      p.problem.mutable_reference_tcp()->set_y(ref.y());
+      p.problem.mutable_reference_tcp()->set_z(ref.z());
+    }
+    results.push_back(SolveProblem(p.problem));
+  }
+  return results;
+}
+
+class DatasetTest : public testing::TestWithParam<std::string> {};
+
+TEST_P(DatasetTest, MatchesTruth) {
+  const fs::path csv = kDatasets / (GetParam() + ".csv");
+  const Struct truth = ReadJson(kDatasets / (GetParam() + ".truth.json"));
+  const auto& problems = truth.fields().at("problems").list_value().values();
+  ASSERT_FALSE(problems.empty());
+  const std::vector<v1::Result> results =
+      SolveFile(csv, &problems[0].struct_value());
+  std::map<std::pair<std::string, std::string>, const v1::Result*> by_key;
+  for (const v1::Result& r : results) by_key[{r.robot(), r.tool()}] = &r;
+  const double bound = problems.size() < 20 ? kChi2P001 : kChi2P1e5;
+  double worst = 0.0;
+  for (const Value& item : problems) {
+    const auto& t = item.struct_value().fields();
+    const std::string who =
+        t.at("robot").string_value() + "/" + t.at("tool").string_value();
+    auto it = by_key.find(
+        {t.at("robot").string_value(), t.at("tool").string_value()});
+    ASSERT_NE(it, by_key.end()) << who;
+    const v1::Result& r = *it->second;
+    const std::string expected = t.at("expect_status").string_value();
+    ASSERT_EQ(v1::Status_Name(r.status()), "STATUS_" + expected)
+        << who << ": " << r.message();
+    if (expected == "OK") {
+      Eigen::Matrix3d crlb;
+      const auto& c = t.at("crlb_tcp_cov").list_value().values();
+      for (int k = 0; k < 9; ++k) crlb(k / 3, k % 3) = c[k].number_value();
+      const Eigen::Vector3d error = Vec(r.tcp()) - Vec(t.at("tcp"));
+      const double chi2 = error.dot(crlb.ldlt().solve(error));
+      worst = std::max(worst, chi2);
+      EXPECT_LE(chi2, bound) << who << ": error " << error.norm() << " mm";
+      ASSERT_EQ(r.tcp_covariance_size(), 9) << who;
+      double trace = 0.0;
+      for (int k : {0, 4, 8}) trace += r.tcp_covariance(k);
+      const double ratio = trace / crlb.trace();
+      // Few poses leave few degrees of freedom for sigma: a wider band.
+      const bool few = t.at("poses").number_value() <= 6;
+      EXPECT_GE(ratio, few ? 0.15 : 0.4) << who;
+      EXPECT_LE(ratio, few ? 6.0 : 2.5) << who;
+      std::set<int> planted;
+      for (const Value& o : t.at("outliers").list_value().values()) {
+        planted.insert(static_cast<int>(o.number_value()));
+      }
+      std::set<int> flagged(r.outliers().begin(), r.outliers().end());
+      for (int o : planted) EXPECT_TRUE(flagged.count(o)) << who << " " << o;
+      int extra = 0;
+      for (int o : flagged) extra += planted.count(o) == 0;
+      EXPECT_LE(extra, std::max(2.0, 0.02 * t.at("poses").number_value()))
+          << who;
+    } else {
+      const Eigen::Vector3d axis = Vec(t.at("unobservable_axis_flange"));
+      double best = 0.0;
+      for (const v1::Vector3& d : r.unobservable_directions()) {
+        best = std::max(best, std::abs(Vec(d).normalized().dot(axis)));
+      }
+      EXPECT_GE(best, std::cos(8.0 * M_PI / 180.0)) << who;
+      EXPECT_FALSE(r.has_tcp()) << who;
+    }
+  }
+  RecordProperty("worst_chi2", std::to_string(worst));
+}
+
+std::vector<std::string> DatasetNames() {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(kDatasets)) {
+    const std::string name = entry.path().filename().string();
+    const std::string suffix = ".truth.json";
+    if (name.size() > suffix.size() &&
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      names.push_back(name.substr(0, name.size() - suffix.size()));
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, DatasetTest, testing::ValuesIn(DatasetNames()),
+                         [](const testing::TestParamInfo<std::string>& info) {
+                           return info.param;
+                         });
+
+// The published least-squares answer for the LSQRRecipes recordings.
+const Eigen::Vector3d kPublishedTcp(-17.7799, 1.1113, -156.865);
+
+v1::Result SolveReal(const std::string& name, v1::Loss loss) {
+  absl::StatusOr<ApproachLog> log =
+      ReadApproachLog((kDatasets / "real" / (name + ".csv")).string());
+  EXPECT_TRUE(log.ok()) << log.status();
+  EXPECT_EQ(log->problems.size(), 1u);
+  v1::Problem problem = log->problems[0].problem;
+  problem.mutable_options()->set_loss(loss);
+  return SolveProblem(problem);
+}
+
+TEST(RealRecordings, LeastSquaresMatchesThePublishedAnswer) {
+  for (v1::Loss loss : {v1::LOSS_NONE, v1::LOSS_UNSPECIFIED}) {
+    const v1::Result r = SolveReal("lsqr_pivot_481", loss);
+    ASSERT_EQ(r.status(), v1::STATUS_OK) << r.message();
+    EXPECT_LE((Vec(r.tcp()) - kPublishedTcp).norm(), 0.3)
+        << v1::Loss_Name(loss);
+  }
+}
+
+TEST(RealRecordings, RobustSurvivesThirtyPercentOutliers) {
+  const v1::Result plain = SolveReal("lsqr_pivot_outliers_480", v1::LOSS_NONE);
+  ASSERT_EQ(plain.status(), v1::STATUS_OK);
+  EXPECT_GT((Vec(plain.tcp()) - kPublishedTcp).norm(), 5.0);
+  for (v1::Loss loss : {v1::LOSS_UNSPECIFIED, v1::LOSS_HUBER, v1::LOSS_CAUCHY,
+                        v1::LOSS_SOFT_L1, v1::LOSS_TUKEY}) {
+    const v1::Result r = SolveReal("lsqr_pivot_outliers_480", loss);
+    ASSERT_EQ(r.status(), v1::STATUS_OK) << r.message();
+    EXPECT_LE((Vec(r.tcp()) - kPublishedTcp).norm(), 0.6)
+        << v1::Loss_Name(loss);
+    EXPECT_GT(r.outliers_size(), 100) << v1::Loss_Name(loss);
+  }
+}
+
+TEST(RealRecordings, ScikitSurgeryPointerSolvesWithOutliersFlagged) {
+  const v1::Result r = SolveReal("sks_pivot_1151", v1::LOSS_UNSPECIFIED);
+  ASSERT_EQ(r.status(), v1::STATUS_OK) << r.message();
+  // No published TCP here: the robust answer must agree with least squares
+  // to within the spread the outliers can cause, and flag some poses.
+  const v1::Result plain = SolveReal("sks_pivot_1151", v1::LOSS_NONE);
+  EXPECT_LE((Vec(r.tcp()) - Vec(plain.tcp())).norm(), 3.0);
+  EXPECT_GT(r.outliers_size(), 0);
+  EXPECT_LT(r.outliers_size(), 1151 / 5);
+}
+
+}  // namespace
+}  // namespace tcpcal
