@@ -577,9 +577,10 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
                             result.max_orientation_spread_deg, false);
     return result;
   }
-  const int unknowns = model.unknowns();
-  const int data_dof = 3 * pose_count - unknowns +
-                       3 * static_cast<int>(observability.unobservable.size());
+  // Unknowns the touches determine; a prior fixes the unobservable rest.
+  const int unknowns =
+      model.unknowns() - static_cast<int>(observability.unobservable.size());
+  const int data_dof = 3 * pose_count - unknowns;
   const bool sigma_given = options.sigma_mm > 0.0;
 
   // Closed-form least squares: the initial guess (and, with no loss, the
@@ -640,8 +641,7 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
         ++inliers;
       }
     }
-    const int dof = 3 * inliers - unknowns +
-                    3 * static_cast<int>(observability.unobservable.size());
+    const int dof = 3 * inliers - unknowns;
     return dof > 0 ? std::sqrt(sum / dof) : -1.0;
   };
   auto flag_outliers = [&] {
@@ -651,7 +651,13 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
       flag(sigma);
       return;
     }
-    flag(RobustSigma(norms, unknowns));
+    const double robust = RobustSigma(norms, unknowns);
+    // Without redundancy nothing can be told an outlier.
+    if (robust <= 0.0) {
+      sigma = inlier_sigma();
+      return;
+    }
+    flag(robust);
     for (int pass = 0; pass < 2; ++pass) {
       sigma = inlier_sigma();
       if (sigma < 0.0) break;
@@ -749,7 +755,7 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   const ReducedSystem weighted = BuildReducedSystem(model, weights);
   const Observability final_observability =
       Analyse(weighted.information +
-                  (sigma > 0.0 ? sigma * sigma : 0.0) * model.prior_information,
+                  sigma_for_prior * sigma_for_prior * model.prior_information,
               options.rank_tolerance);
   if (!final_observability.unobservable.empty()) {
     result.status = SolveStatus::kUnderdetermined;
@@ -788,8 +794,8 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   if (sigma >= 0.0) {
     result.sigma_mm = sigma;
     result.has_covariance = true;
-    result.tcp_covariance_mm2 =
-        internal::TcpCovariance(model, weighted, weights, sigma);
+    result.tcp_covariance_mm2 = internal::TcpCovariance(
+        model, weighted, weights, sigma, sigma_for_prior);
   } else {
     result.warnings.push_back(
         "no redundancy left to estimate the touch noise: the covariance is "

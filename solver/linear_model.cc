@@ -153,12 +153,13 @@ Eigen::Vector3d RowResidual(const Model& model, int row_index,
 
 Eigen::Matrix3d TcpCovariance(const Model& model, const ReducedSystem& system,
                               const std::vector<double>& weights,
-                              double sigma_mm) {
+                              double sigma_mm, double sigma_prior_mm) {
   const double s2 = sigma_mm * sigma_mm;
+  const double p2 = sigma_prior_mm * sigma_prior_mm;
   const Eigen::Matrix3d h_inverse =
-      SymmetricInverse(TotalInformation(model, system, sigma_mm));
-  // B = sum_i w_i^2 K_i^T K_i + sigma^2 Lambda.
-  Eigen::Matrix3d b = s2 * model.prior_information;
+      SymmetricInverse(TotalInformation(model, system, sigma_prior_mm));
+  // B = sum_i w_i^2 K_i^T K_i (times sigma^2 below).
+  Eigen::Matrix3d b = Eigen::Matrix3d::Zero();
   if (!model.pairs.empty()) {
     std::vector<Eigen::Matrix3d> per_pose(model.rows.size(),
                                           Eigen::Matrix3d::Zero());
@@ -199,7 +200,8 @@ Eigen::Matrix3d TcpCovariance(const Model& model, const ReducedSystem& system,
       b.noalias() += w * w * k.transpose() * k;
     }
   }
-  Eigen::Matrix3d covariance = s2 * h_inverse * b * h_inverse;
+  Eigen::Matrix3d covariance =
+      h_inverse * (s2 * b + p2 * p2 * model.prior_information) * h_inverse;
   if (model.pairs.empty() && !model.reference_covariance.isZero(0.0)) {
     // t depends on t_ref through the pins: dt/dt_ref = H^-1 sum_g S_g^T U_g /
     // W_g, U_g the reference rows' weighted rotation sum.

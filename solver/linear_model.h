@@ -92,15 +92,16 @@ Eigen::Vector3d RowResidual(const Model& model, int row,
                             const std::vector<Eigen::Vector3d>& pins);
 
 // Covariance of t for the estimator with these fixed weights, isotropic
-// touch noise sigma per axis on every row, including the prior and the
-// reference TCP's covariance:
-//   C = sigma^2 H^-1 (sum_i w_i^2 K_i^T K_i + sigma^2 Lambda) H^-1 + D C_ref
-//   D^T
+// touch noise sigma per axis on every row, the prior weighed with
+// sigma_prior (as SolveTcp did), and the reference TCP's covariance:
+//   C = H^-1 (sigma^2 sum_i w_i^2 K_i^T K_i + sigma_prior^4 Lambda) H^-1
+//       + D C_ref D^T
 // where K_i is row i's sensitivity of the reduced right-hand side and
-// H = information + sigma^2 Lambda. With 0/1 weights it is sigma^2 H^-1.
+// H = information + sigma_prior^2 Lambda. With 0/1 weights and
+// sigma_prior = sigma it is sigma^2 H^-1.
 Eigen::Matrix3d TcpCovariance(const Model& model, const ReducedSystem& system,
                               const std::vector<double>& weights,
-                              double sigma_mm);
+                              double sigma_mm, double sigma_prior_mm);
 
 // Pin covariance (pivot form): sigma^2 / W_g I + A C_t A^T, A = S_g / W_g.
 Eigen::Matrix3d PinCovariance(const ReducedSystem& system, int pin,
