@@ -178,16 +178,21 @@ struct Observability {
   std::vector<Eigen::Vector3d> unobservable;
 };
 
-Observability Analyse(const Eigen::Matrix3d& information,
+// A direction is unobservable when its singular value is below
+// rank_tolerance times the larger of the largest one and sqrt(scale), the
+// value of a perfectly spread set of the same weight (so that identical
+// poses, whose information is rounding noise, are all unobservable).
+Observability Analyse(const Eigen::Matrix3d& information, double scale,
                       double rank_tolerance) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
   eigen.computeDirect(information);
   Observability o;
   const double largest = std::sqrt(std::max(eigen.eigenvalues()[2], 0.0));
+  const double reference = std::max(largest, std::sqrt(std::max(scale, 0.0)));
   for (int k = 0; k < 3; ++k) {
     const double s = std::sqrt(std::max(eigen.eigenvalues()[2 - k], 0.0));
     o.singular_values[k] = s;
-    if (largest == 0.0 || s < rank_tolerance * largest) {
+    if (reference == 0.0 || s < rank_tolerance * reference) {
       Eigen::Vector3d v = eigen.eigenvectors().col(2 - k).normalized();
       // A sign convention so that the same geometry reports the same vector.
       int big = 0;
@@ -202,6 +207,25 @@ Observability Analyse(const Eigen::Matrix3d& information,
   return o;
 }
 
+// The weight behind the information: tool rows (pivot) or twice the pairs
+// (pairwise, where a pair's (R_j - R_i)^T (R_j - R_i) is up to 4 I).
+double InformationScale(const Model& model,
+                        const std::vector<double>& weights) {
+  double total = 0.0;
+  if (!model.pairs.empty()) {
+    for (size_t k = 0; k < model.pairs.size(); ++k) {
+      total += 2.0 * (weights.empty() ? 1.0 : weights[k]);
+    }
+    return total;
+  }
+  for (size_t i = 0; i < model.rows.size(); ++i) {
+    if (model.rows[i].kind != RowKind::kReference) {
+      total += weights.empty() ? 1.0 : weights[i];
+    }
+  }
+  return total;
+}
+
 std::string UnobservableMessage(const std::vector<Eigen::Vector3d>& dirs,
                                 int tool_poses, double spread_deg,
                                 bool after_outliers) {
@@ -211,10 +235,11 @@ std::string UnobservableMessage(const std::vector<Eigen::Vector3d>& dirs,
     return prefix +
            Printf(
                "the TCP is not determined: the %d tool poses hardly differ "
-               "in orientation (largest angle %.2f deg), so they fix at "
-               "most one direction. Approach the pin from 3 or 4 "
-               "directions tilted 15 degrees or more from each other.",
-               tool_poses, spread_deg);
+               "in orientation (largest angle %.2f deg), so they fix %s. "
+               "Approach the pin from 3 or 4 directions tilted 15 degrees "
+               "or more from each other.",
+               tool_poses, spread_deg,
+               dirs.size() == 3 ? "no direction of it" : "one direction only");
   }
   const Eigen::Vector3d& u = dirs.front();
   return prefix +
@@ -566,7 +591,8 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   // Observability of the data alone, before any weighting.
   const ReducedSystem unweighted = BuildReducedSystem(model, {});
   Observability observability =
-      Analyse(unweighted.information, options.rank_tolerance);
+      Analyse(unweighted.information, InformationScale(model, {}),
+              options.rank_tolerance);
   result.singular_values = observability.singular_values;
   result.condition_number = observability.condition_number;
   if (!observability.unobservable.empty() && !model.has_prior()) {
@@ -756,7 +782,7 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   const Observability final_observability =
       Analyse(weighted.information +
                   sigma_for_prior * sigma_for_prior * model.prior_information,
-              options.rank_tolerance);
+              InformationScale(model, weights), options.rank_tolerance);
   if (!final_observability.unobservable.empty()) {
     result.status = SolveStatus::kUnderdetermined;
     result.unobservable_directions_in_flange = final_observability.unobservable;
@@ -766,7 +792,7 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
     return result;
   }
   result.singular_values =
-      Analyse(weighted.information, 1e-300).singular_values;
+      Analyse(weighted.information, 0.0, 1e-300).singular_values;
   result.condition_number =
       result.singular_values[2] > 0.0
           ? result.singular_values[0] / result.singular_values[2]
@@ -833,8 +859,10 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
       group.group = model.pin_group[g];
       group.pose_count = static_cast<int>(group_model.rows.size());
       const ReducedSystem system = BuildReducedSystem(group_model, {});
-      group.observable = Analyse(system.information, options.rank_tolerance)
-                             .unobservable.empty();
+      group.observable =
+          Analyse(system.information, InformationScale(group_model, {}),
+                  options.rank_tolerance)
+              .unobservable.empty();
       if (group.observable) {
         group.tcp_in_flange = internal::SolveTcp(group_model, system, 0.0,
                                                  options.rank_tolerance);
