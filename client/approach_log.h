@@ -37,15 +37,21 @@ struct ApproachLog {
 };
 
 // Parses a whole log. Returns an INVALID_ARGUMENT status naming the file (and
-// the line or "header") when the file as a whole is refused: not text, no
-// header, a header without a complete orientation set or with two, unknown
-// length unit, no data rows. Row errors never refuse the file: they go to
-// the row's problem.
+// the line or "header") when the file as a whole is refused: not UTF-8 text
+// (or a NUL byte), no header, a header without x,y,z, without a complete
+// orientation set or with two, a duplicated known column, joint columns
+// (j1..jN) without a pose, an unknown or contradicting length / angle unit
+// comment or one after the header, no data rows. Row errors never refuse the
+// file: they go to the row's problem (keyed by the row's robot and tool), at
+// most 20 messages per problem and then one "... and N more bad rows in
+// FILE". Blank lines, comments and rows of only commas are skipped. Pose
+// orientations are stored in the file's own convention, unconverted.
 absl::StatusOr<ApproachLog> ParseApproachLog(std::string_view text,
                                              std::string_view file_name);
 
-// Reads and parses the file at path; NOT_FOUND / PERMISSION_DENIED-style
-// errors name the path.
+// Reads and parses the file at path; messages name the path as given. A file
+// that cannot be read gives the errno's status (NOT_FOUND, PERMISSION_DENIED,
+// ...) with "cannot read PATH: <strerror>".
 absl::StatusOr<ApproachLog> ReadApproachLog(const std::string& path);
 
 }  // namespace tcpcal

@@ -352,8 +352,11 @@ bool Refine(const Model& model, const ceres::LossFunction* loss,
         nullptr, t.data());
   }
   ceres::Solver::Options solver_options;
+  // Few unknowns and many residuals: the normal equations are cheap and well
+  // conditioned (rotations have unit singular values); many pins are
+  // eliminated by the Schur complement.
   solver_options.linear_solver_type =
-      model.pin_count > 4 ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+      model.pin_count > 4 ? ceres::DENSE_SCHUR : ceres::DENSE_NORMAL_CHOLESKY;
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.function_tolerance = 1e-12;
   solver_options.parameter_tolerance = 1e-12;
@@ -451,8 +454,9 @@ bool BuildModel(const Problem& problem, const SolveOptions& options,
       row.kind = known_pin ? RowKind::kKnownPin : RowKind::kTool;
     }
     if (row.kind != RowKind::kKnownPin) {
-      auto [it, inserted] = pin_of_group.emplace(pose.group, model->pin_count);
-      if (inserted) {
+      auto it = pin_of_group.find(pose.group);
+      if (it == pin_of_group.end()) {
+        it = pin_of_group.emplace(pose.group, model->pin_count).first;
         model->pin_group.push_back(pose.group);
         ++model->pin_count;
         group_rows->emplace_back();
@@ -577,6 +581,7 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   }
   const int pose_count = static_cast<int>(model.rows.size());
   std::vector<Eigen::Quaterniond> tool_orientations;
+  tool_orientations.reserve(model.rows.size());
   for (const ModelRow& row : model.rows) {
     if (row.kind != RowKind::kReference) {
       tool_orientations.emplace_back(row.rotation);

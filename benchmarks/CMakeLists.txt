@@ -1,0 +1,25 @@
+# Benchmarks (Google Benchmark). Timings are never ctest tests: run the binary
+# by hand, e.g.
+#   build/benchmarks/tcpcal_benchmarks
+#   build/benchmarks/tcpcal_benchmarks --benchmark_filter='BM_(ClosedForm|RobustWithCovariance)/poses:8/'
+# The one ctest below only proves the binary runs; it asserts nothing about
+# time.
+add_executable(tcpcal_benchmarks
+  solver_benchmark.cc
+)
+target_link_libraries(tcpcal_benchmarks PRIVATE
+  tcpcal::solver
+  tcpcal::engine
+  tcpcal::client
+  tcpcal::cli
+  benchmark::benchmark_main
+)
+target_compile_definitions(tcpcal_benchmarks PRIVATE
+  TCPCAL_SHARED_DIR="${TCPCAL_SHARED_DIR}"
+)
+
+add_test(NAME tcpcal_benchmarks_smoke
+  COMMAND tcpcal_benchmarks --benchmark_filter=^BM_ClosedForm/poses:8/
+          --benchmark_min_time=0.01)
+set_tests_properties(tcpcal_benchmarks_smoke PROPERTIES
+  LABELS "benchmark;smoke" TIMEOUT 60)
