@@ -796,12 +796,10 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
                             result.max_orientation_spread_deg, true);
     return result;
   }
-  result.singular_values =
-      Analyse(weighted.information, 0.0, 1e-300).singular_values;
-  result.condition_number =
-      result.singular_values[2] > 0.0
-          ? result.singular_values[0] / result.singular_values[2]
-          : INFINITY;
+  // The data's own information at the final weights (without the prior).
+  const Observability data = Analyse(weighted.information, 0.0, 1e-300);
+  result.singular_values = data.singular_values;
+  result.condition_number = data.condition_number;
 
   result.tcp_in_flange = tcp;
   result.residual_mm = norms;
