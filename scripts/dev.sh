@@ -15,7 +15,7 @@ PACKAGES=(
   libceres-dev libeigen3-dev libgoogle-glog-dev libgflags-dev
   libprotobuf-dev protobuf-compiler libgrpc++-dev protobuf-compiler-grpc
   libabsl-dev libsqlite3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  python3-numpy
+  liburdfdom-dev python3-numpy python3-grpcio python3-protobuf
 )
 
 install_missing() {
