@@ -10,3 +10,14 @@ target_link_libraries(tcpcal_engine
   PUBLIC tcpcal::proto tcpcal::solver Threads::Threads
 )
 target_link_libraries(tcpcal_engine PUBLIC absl::status absl::strings)
+
+# The tool library and robot-model library: interfaces (store.h), drift, and
+# its implementations.
+add_library(tcpcal_store
+  drift.cc
+)
+add_library(tcpcal::store ALIAS tcpcal_store)
+target_include_directories(tcpcal_store PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tcpcal_store
+  PUBLIC tcpcal::proto absl::status absl::statusor absl::strings
+)

@@ -37,3 +37,6 @@ tcpcal_add_test(datasets_test SOURCES datasets_test.cc
   LIBS tcpcal::client tcpcal::engine)
 tcpcal_add_test(cli_test SOURCES cli_test.cc LIBS tcpcal::proto)
 add_dependencies(cli_test tcpcal)
+
+# The tool library and robot-model store (real SQLite files in a temp dir).
+tcpcal_add_test(drift_test SOURCES drift_test.cc LIBS tcpcal::store)

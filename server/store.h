@@ -1,0 +1,106 @@
+// The tool library and the robot-model library behind small interfaces, so
+// that the gRPC service does not depend on the database behind them (SQLite
+// today, see sqlite_store.h; a server-grade database can be added later).
+// Every method is safe to call from many threads at once.
+#ifndef TCPCAL_SERVER_STORE_H_
+#define TCPCAL_SERVER_STORE_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "tcpcal/v1/tool_library.pb.h"
+
+namespace tcpcal {
+
+// The drift limit in force for one save. A value <= 0 switches that limit
+// off. The defaults: 1 mm is well above the repeatability of a good TCP
+// calibration (typically 0.1-0.3 mm) and below what a bent tool shows; 5
+// combined standard deviations is far outside what noise alone produces
+// (chance of about 6e-7 per direction for Gaussian errors), so a flagged
+// drift is a real change of the tool, not of the measurement.
+struct DriftLimitValues {
+  double max_mm = 1.0;
+  double max_sigmas = 5.0;
+};
+
+class ToolStore {
+ public:
+  virtual ~ToolStore() = default;
+
+  // Appends a CALIBRATION or CAD record (kind UNSPECIFIED -> CAD) for
+  // (record.robot, record.tool): assigns revision = previous + 1 (1 for a new
+  // tool), saved_at_us = now (UTC epoch us), and drift against the tool's most
+  // recent non-deletion record (even if it was deleted since; a first record
+  // gets a drift with has_previous false), all inside one transaction;
+  // returns only after the commit. Any revision, saved_at_us or drift in the
+  // argument is ignored. INVALID_ARGUMENT for an empty robot or tool, a
+  // missing or non-finite tcp, a covariance that is not 0 or 9 finite values,
+  // kind DELETION or an unknown kind.
+  virtual absl::StatusOr<v1::ToolRecord> Save(
+      const v1::ToolRecord& record, const DriftLimitValues& limit) = 0;
+
+  // The tool's current record. NOT_FOUND ("no tool 'T' on robot 'R'", or
+  // "tool 'T' on robot 'R' was deleted at revision N") when there is none or
+  // the latest is a deletion.
+  virtual absl::StatusOr<v1::ToolRecord> Get(const std::string& robot,
+                                             const std::string& tool) = 0;
+
+  // The current records of all non-deleted tools of robot (empty robot: the
+  // whole fleet), ordered by robot then tool (byte-wise).
+  virtual absl::StatusOr<std::vector<v1::ToolRecord>> List(
+      const std::string& robot) = 0;
+
+  // Every record of the tool, oldest first, deletions included. NOT_FOUND if
+  // the tool never had one.
+  virtual absl::StatusOr<std::vector<v1::ToolRecord>> History(
+      const std::string& robot, const std::string& tool) = 0;
+
+  // Appends a DELETION record (kept in the history, no tcp) and returns it.
+  // NOT_FOUND if there is no current record.
+  virtual absl::StatusOr<v1::ToolRecord> Delete(
+      const std::string& robot, const std::string& tool,
+      const std::string& note, const std::string& request_id) = 0;
+};
+
+// One revision of a named robot model.
+struct RobotModelEntry {
+  std::string name;
+  int64_t revision = 0;
+  int64_t saved_at_us = 0;
+  // Opaque bytes: a serialized v1::RobotModel. Empty for a deletion.
+  std::string model;
+  std::string note;
+  bool deleted = false;
+};
+
+class RobotModelStore {
+ public:
+  virtual ~RobotModelStore() = default;
+
+  // Appends a revision (previous + 1, 1 for a new name) and returns it after
+  // the commit. INVALID_ARGUMENT for an empty name or an empty model.
+  virtual absl::StatusOr<RobotModelEntry> SaveModel(
+      const std::string& name, const std::string& model,
+      const std::string& note) = 0;
+
+  // The latest revision; NOT_FOUND if there is none or it is a deletion.
+  virtual absl::StatusOr<RobotModelEntry> GetModel(const std::string& name) = 0;
+
+  // The latest revision of every non-deleted model, ordered by name.
+  virtual absl::StatusOr<std::vector<RobotModelEntry>> ListModels() = 0;
+
+  // Every revision, oldest first, deletions included; NOT_FOUND if none.
+  virtual absl::StatusOr<std::vector<RobotModelEntry>> ModelHistory(
+      const std::string& name) = 0;
+
+  // Appends a deletion (kept in the history) and returns it; NOT_FOUND if
+  // there is no current model of that name.
+  virtual absl::StatusOr<RobotModelEntry> DeleteModel(
+      const std::string& name, const std::string& note) = 0;
+};
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_SERVER_STORE_H_
