@@ -12,12 +12,14 @@ target_link_libraries(tcpcal_engine
 target_link_libraries(tcpcal_engine PUBLIC absl::status absl::strings)
 
 # The tool library and robot-model library: interfaces (store.h), drift, and
-# its implementations.
+# the embedded SQLite implementation.
 add_library(tcpcal_store
   drift.cc
+  sqlite_store.cc
 )
 add_library(tcpcal::store ALIAS tcpcal_store)
 target_include_directories(tcpcal_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_store
   PUBLIC tcpcal::proto absl::status absl::statusor absl::strings
+  PRIVATE SQLite::SQLite3
 )

@@ -40,3 +40,5 @@ add_dependencies(cli_test tcpcal)
 
 # The tool library and robot-model store (real SQLite files in a temp dir).
 tcpcal_add_test(drift_test SOURCES drift_test.cc LIBS tcpcal::store)
+tcpcal_add_test(store_test SOURCES store_test.cc
+  LIBS tcpcal::store SQLite::SQLite3 Threads::Threads)

@@ -1,0 +1,787 @@
+#include "server/sqlite_store.h"
+
+#include <sqlite3.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <system_error>
+#include <unordered_map>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "server/drift.h"
+
+namespace tcpcal {
+namespace {
+
+#define TCPCAL_RETURN_IF_ERROR(expr)     \
+  do {                                   \
+    const absl::Status status_ = (expr); \
+    if (!status_.ok()) return status_;   \
+  } while (false)
+
+// 'TCPC' in the database header (PRAGMA application_id), so that another
+// application's SQLite file is not mistaken for an empty tool library.
+constexpr int kApplicationId = 0x54435043;
+
+// The schema, one entry per version: migrations[i] takes user_version i to
+// i + 1. Append only; never edit an entry that has been released.
+const char* const kMigrations[] = {
+    // 1: the tool library. record is the whole serialized v1::ToolRecord;
+    // the other columns are its keys, for lookups and ordering.
+    "CREATE TABLE tool_records ("
+    "  robot TEXT NOT NULL,"
+    "  tool TEXT NOT NULL,"
+    "  revision INTEGER NOT NULL CHECK (revision >= 1),"
+    "  kind INTEGER NOT NULL,"
+    "  saved_at_us INTEGER NOT NULL,"
+    "  record BLOB NOT NULL,"
+    "  UNIQUE (robot, tool, revision));",
+    // 2: the robot-model library (issue 5). model is an opaque serialized
+    // v1::RobotModel, empty for a deletion.
+    "CREATE TABLE robot_models ("
+    "  name TEXT NOT NULL,"
+    "  revision INTEGER NOT NULL CHECK (revision >= 1),"
+    "  saved_at_us INTEGER NOT NULL,"
+    "  deleted INTEGER NOT NULL CHECK (deleted IN (0, 1)),"
+    "  model BLOB NOT NULL,"
+    "  note TEXT NOT NULL,"
+    "  UNIQUE (name, revision));",
+};
+constexpr int kLatestVersion = sizeof(kMigrations) / sizeof(kMigrations[0]);
+
+static_assert(v1::RECORD_KIND_DELETION == 3, "the SQL below spells it 3");
+
+constexpr char kLatestTool[] =
+    "SELECT revision, kind FROM tool_records WHERE robot = ?1 AND tool = ?2 "
+    "ORDER BY revision DESC LIMIT 1";
+constexpr char kLatestToolRecord[] =
+    "SELECT record FROM tool_records WHERE robot = ?1 AND tool = ?2 "
+    "ORDER BY revision DESC LIMIT 1";
+constexpr char kLatestLiveToolRecord[] =
+    "SELECT record FROM tool_records WHERE robot = ?1 AND tool = ?2 "
+    "AND kind != 3 ORDER BY revision DESC LIMIT 1";
+constexpr char kInsertTool[] =
+    "INSERT INTO tool_records (robot, tool, revision, kind, saved_at_us, "
+    "record) VALUES (?1, ?2, ?3, ?4, ?5, ?6)";
+constexpr char kListFleet[] =
+    "SELECT r.record FROM tool_records AS r JOIN "
+    "(SELECT robot, tool, MAX(revision) AS revision FROM tool_records "
+    " GROUP BY robot, tool) AS m USING (robot, tool, revision) "
+    "WHERE r.kind != 3 ORDER BY r.robot, r.tool";
+constexpr char kListRobot[] =
+    "SELECT r.record FROM tool_records AS r JOIN "
+    "(SELECT robot, tool, MAX(revision) AS revision FROM tool_records "
+    " WHERE robot = ?1 GROUP BY robot, tool) AS m USING (robot, tool, "
+    "revision) "
+    "WHERE r.kind != 3 ORDER BY r.tool";
+constexpr char kToolHistory[] =
+    "SELECT record FROM tool_records WHERE robot = ?1 AND tool = ?2 "
+    "ORDER BY revision";
+
+constexpr char kLatestModel[] =
+    "SELECT name, revision, saved_at_us, model, note, deleted FROM "
+    "robot_models "
+    "WHERE name = ?1 ORDER BY revision DESC LIMIT 1";
+constexpr char kInsertModel[] =
+    "INSERT INTO robot_models (name, revision, saved_at_us, model, note, "
+    "deleted) VALUES (?1, ?2, ?3, ?4, ?5, ?6)";
+constexpr char kListModels[] =
+    "SELECT r.name, r.revision, r.saved_at_us, r.model, r.note, r.deleted "
+    "FROM robot_models AS r JOIN "
+    "(SELECT name, MAX(revision) AS revision FROM robot_models GROUP BY name) "
+    "AS m USING (name, revision) WHERE r.deleted = 0 ORDER BY r.name";
+constexpr char kModelHistory[] =
+    "SELECT name, revision, saved_at_us, model, note, deleted FROM "
+    "robot_models "
+    "WHERE name = ?1 ORDER BY revision";
+
+absl::StatusCode CodeFor(int rc) {
+  switch (rc & 0xff) {
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+      return absl::StatusCode::kUnavailable;
+    case SQLITE_FULL:
+      return absl::StatusCode::kResourceExhausted;
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+      return absl::StatusCode::kDataLoss;
+    case SQLITE_CANTOPEN:
+    case SQLITE_PERM:
+    case SQLITE_READONLY:
+    case SQLITE_AUTH:
+      return absl::StatusCode::kFailedPrecondition;
+    default:
+      return absl::StatusCode::kInternal;
+  }
+}
+
+int64_t NowMicros() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string Quoted(const std::string& s) { return absl::StrCat("'", s, "'"); }
+
+}  // namespace
+
+// One sqlite3 connection, its cached prepared statements and the mutex that
+// serializes its users (opened with SQLITE_OPEN_NOMUTEX: the mutex is ours).
+class SqliteStore::Connection {
+ public:
+  static absl::StatusOr<std::unique_ptr<Connection>> Open(
+      const std::string& path, int flags, int busy_timeout_ms) {
+    sqlite3* db = nullptr;
+    const int rc = sqlite3_open_v2(path.c_str(), &db,
+                                   flags | SQLITE_OPEN_NOMUTEX, nullptr);
+    std::unique_ptr<Connection> c(new Connection(path, db));
+    if (rc != SQLITE_OK) {
+      return absl::Status(
+          CodeFor(rc),
+          absl::StrCat("cannot open database ", Quoted(path), ": ",
+                       db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
+    }
+    sqlite3_extended_result_codes(db, 1);
+    sqlite3_busy_timeout(db, busy_timeout_ms);
+    return c;
+  }
+
+  ~Connection() { (void)Close(); }
+
+  std::mutex& mu() { return mu_; }
+  sqlite3* db() { return db_; }
+  const std::string& path() const { return path_; }
+
+  // An error status naming the path, what was being done and SQLite's
+  // message for rc.
+  absl::Status Error(int rc, const std::string& what) const {
+    const char* message = db_ && sqlite3_errcode(db_) == rc
+                              ? sqlite3_errmsg(db_)
+                              : sqlite3_errstr(rc);
+    return absl::Status(CodeFor(rc), absl::StrCat("database ", Quoted(path_),
+                                                  ": ", what, ": ", message));
+  }
+
+  absl::Status Exec(const char* sql) {
+    char* message = nullptr;
+    const int rc = sqlite3_exec(db_, sql, nullptr, nullptr, &message);
+    if (rc == SQLITE_OK) return absl::OkStatus();
+    absl::Status status(
+        CodeFor(rc), absl::StrCat("database ", Quoted(path_), ": ", sql, ": ",
+                                  message ? message : sqlite3_errstr(rc)));
+    sqlite3_free(message);
+    return status;
+  }
+
+  // The cached statement for sql (a string constant: the cache is keyed by
+  // its address), prepared on first use.
+  absl::StatusOr<sqlite3_stmt*> Prepare(const char* sql) {
+    auto it = statements_.find(sql);
+    if (it != statements_.end()) return it->second;
+    sqlite3_stmt* stmt = nullptr;
+    const int rc = sqlite3_prepare_v3(db_, sql, -1, SQLITE_PREPARE_PERSISTENT,
+                                      &stmt, nullptr);
+    if (rc != SQLITE_OK) {
+      sqlite3_finalize(stmt);
+      return Error(rc, absl::StrCat("preparing ", sql));
+    }
+    statements_.emplace(sql, stmt);
+    return stmt;
+  }
+
+  absl::Status Close() {
+    if (db_ == nullptr) return absl::OkStatus();
+    for (auto& [sql, stmt] : statements_) sqlite3_finalize(stmt);
+    statements_.clear();
+    const int rc = sqlite3_close(db_);
+    if (rc != SQLITE_OK) return Error(rc, "closing");
+    db_ = nullptr;
+    return absl::OkStatus();
+  }
+
+ private:
+  Connection(std::string path, sqlite3* db) : path_(std::move(path)), db_(db) {}
+
+  const std::string path_;
+  sqlite3* db_;
+  std::mutex mu_;
+  std::unordered_map<const char*, sqlite3_stmt*> statements_;
+};
+
+namespace {
+
+using Connection = SqliteStore::Connection;
+
+// One use of a cached statement: binds, steps, and on destruction resets it
+// and clears its bindings, which also ends the read transaction it held.
+class Query {
+ public:
+  Query(Connection& c, const char* sql) : c_(c), sql_(sql) {
+    absl::StatusOr<sqlite3_stmt*> stmt = c.Prepare(sql);
+    if (stmt.ok()) {
+      stmt_ = *stmt;
+    } else {
+      status_ = stmt.status();
+    }
+  }
+  ~Query() {
+    if (stmt_ != nullptr) {
+      sqlite3_reset(stmt_);
+      sqlite3_clear_bindings(stmt_);
+    }
+  }
+  Query(const Query&) = delete;
+  Query& operator=(const Query&) = delete;
+
+  Query& Bind(int i, const std::string& value) {
+    Check(stmt_ ? sqlite3_bind_text64(stmt_, i, value.data(), value.size(),
+                                      SQLITE_TRANSIENT, SQLITE_UTF8)
+                : SQLITE_OK);
+    return *this;
+  }
+  Query& BindBlob(int i, const std::string& value) {
+    // A zero-length blob, not NULL: the columns are NOT NULL.
+    Check(stmt_
+              ? sqlite3_bind_blob64(stmt_, i, value.empty() ? "" : value.data(),
+                                    value.size(), SQLITE_TRANSIENT)
+              : SQLITE_OK);
+    return *this;
+  }
+  Query& Bind(int i, int64_t value) {
+    Check(stmt_ ? sqlite3_bind_int64(stmt_, i, value) : SQLITE_OK);
+    return *this;
+  }
+
+  // true: a row is ready; false: done.
+  absl::StatusOr<bool> Step() {
+    if (!status_.ok()) return status_;
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    status_ = c_.Error(rc, sql_);
+    return status_;
+  }
+  absl::Status Run() {  // for statements without rows
+    absl::StatusOr<bool> row = Step();
+    return row.ok() ? absl::OkStatus() : row.status();
+  }
+
+  int64_t Int(int column) { return sqlite3_column_int64(stmt_, column); }
+  std::string Text(int column) {
+    const void* data = sqlite3_column_blob(stmt_, column);
+    const int size = sqlite3_column_bytes(stmt_, column);
+    return data ? std::string(static_cast<const char*>(data), size)
+                : std::string();
+  }
+
+ private:
+  void Check(int rc) {
+    if (rc != SQLITE_OK && status_.ok()) {
+      status_ = c_.Error(rc, absl::StrCat("binding ", sql_));
+    }
+  }
+
+  Connection& c_;
+  const char* sql_;
+  sqlite3_stmt* stmt_ = nullptr;
+  absl::Status status_;
+};
+
+// BEGIN IMMEDIATE on construction (check status()); ROLLBACK on destruction
+// unless committed.
+class Transaction {
+ public:
+  explicit Transaction(Connection& c) : c_(c) {
+    status_ = Query(c_, "BEGIN IMMEDIATE").Run();
+  }
+  ~Transaction() {
+    if (!sqlite3_get_autocommit(c_.db())) (void)Query(c_, "ROLLBACK").Run();
+  }
+  const absl::Status& status() const { return status_; }
+  absl::Status Commit() { return Query(c_, "COMMIT").Run(); }
+
+ private:
+  Connection& c_;
+  absl::Status status_;
+};
+
+absl::StatusOr<v1::ToolRecord> ParseRecord(const std::string& bytes,
+                                           const Connection& c) {
+  v1::ToolRecord record;
+  if (!record.ParseFromString(bytes)) {
+    return absl::DataLossError(absl::StrCat("database ", Quoted(c.path()),
+                                            ": a tool record does not parse"));
+  }
+  return record;
+}
+
+absl::StatusOr<std::vector<v1::ToolRecord>> Records(Query& q,
+                                                    const Connection& c) {
+  std::vector<v1::ToolRecord> records;
+  while (true) {
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return records;
+    absl::StatusOr<v1::ToolRecord> record = ParseRecord(q.Text(0), c);
+    if (!record.ok()) return record.status();
+    records.push_back(*std::move(record));
+  }
+}
+
+// A row of name, revision, saved_at_us, model, note, deleted.
+RobotModelEntry ModelEntry(Query& q) {
+  RobotModelEntry e;
+  e.name = q.Text(0);
+  e.revision = q.Int(1);
+  e.saved_at_us = q.Int(2);
+  e.model = q.Text(3);
+  e.note = q.Text(4);
+  e.deleted = q.Int(5) != 0;
+  return e;
+}
+
+absl::StatusOr<std::vector<RobotModelEntry>> ModelEntries(Query& q) {
+  std::vector<RobotModelEntry> entries;
+  while (true) {
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return entries;
+    entries.push_back(ModelEntry(q));
+  }
+}
+
+absl::Status NoTool(const std::string& robot, const std::string& tool) {
+  return absl::NotFoundError(
+      absl::StrCat("no tool ", Quoted(tool), " on robot ", Quoted(robot)));
+}
+
+absl::Status NoModel(const std::string& name) {
+  return absl::NotFoundError(absl::StrCat("no robot model ", Quoted(name)));
+}
+
+absl::Status ValidateRecord(const v1::ToolRecord& r) {
+  if (r.robot().empty()) return absl::InvalidArgumentError("robot: empty");
+  if (r.tool().empty()) return absl::InvalidArgumentError("tool: empty");
+  if (r.kind() == v1::RECORD_KIND_DELETION) {
+    return absl::InvalidArgumentError(
+        "kind: RECORD_KIND_DELETION cannot be saved; delete the tool instead");
+  }
+  if (r.kind() != v1::RECORD_KIND_UNSPECIFIED &&
+      r.kind() != v1::RECORD_KIND_CALIBRATION &&
+      r.kind() != v1::RECORD_KIND_CAD) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("kind: unknown value ", static_cast<int>(r.kind())));
+  }
+  if (!r.has_tcp()) return absl::InvalidArgumentError("tcp: missing");
+  if (!std::isfinite(r.tcp().x()) || !std::isfinite(r.tcp().y()) ||
+      !std::isfinite(r.tcp().z())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("tcp: not finite (", r.tcp().x(), ", ", r.tcp().y(), ", ",
+                     r.tcp().z(), ")"));
+  }
+  if (r.tcp_covariance_size() != 0 && r.tcp_covariance_size() != 9) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("tcp_covariance: ", r.tcp_covariance_size(),
+                     " values, expected 0 or 9 (row-major 3x3)"));
+  }
+  for (int i = 0; i < r.tcp_covariance_size(); ++i) {
+    if (!std::isfinite(r.tcp_covariance(i))) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("tcp_covariance[", i, "]: not finite"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Applies the missing migrations in one transaction. Run on the writer
+// connection before anything else uses the database.
+absl::Status Migrate(Connection& c) {
+  TCPCAL_RETURN_IF_ERROR(c.Exec("BEGIN IMMEDIATE"));
+  auto fail = [&c](absl::Status status) {
+    (void)c.Exec("ROLLBACK");
+    return status;
+  };
+  auto pragma = [&c](const char* sql) -> absl::StatusOr<int64_t> {
+    Query q(c, sql);
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    return *row ? q.Int(0) : 0;
+  };
+  absl::StatusOr<int64_t> version = pragma("PRAGMA user_version");
+  if (!version.ok()) return fail(version.status());
+  absl::StatusOr<int64_t> app = pragma("PRAGMA application_id");
+  if (!app.ok()) return fail(app.status());
+  absl::StatusOr<int64_t> objects = pragma(
+      "SELECT count(*) FROM sqlite_schema WHERE name NOT LIKE 'sqlite_%'");
+  if (!objects.ok()) return fail(objects.status());
+
+  const std::string where = absl::StrCat("database ", Quoted(c.path()), ": ");
+  if (*app != 0 && *app != kApplicationId) {
+    return fail(absl::FailedPreconditionError(absl::StrCat(
+        where, "not a tcpcal database (application_id ", *app, ")")));
+  }
+  if (*app == 0 && (*version != 0 || *objects != 0)) {
+    return fail(absl::FailedPreconditionError(
+        absl::StrCat(where, "not a tcpcal database (it holds ", *objects,
+                     " tables or indexes of another application)")));
+  }
+  if (*version > kLatestVersion) {
+    return fail(absl::FailedPreconditionError(
+        absl::StrCat(where, "schema version ", *version,
+                     " is newer than this tcpcal supports (", kLatestVersion,
+                     "); it was written by a newer tcpcal, use that one")));
+  }
+  if (*version == kLatestVersion) return c.Exec("COMMIT");
+  for (int64_t v = *version; v < kLatestVersion; ++v) {
+    absl::Status status = c.Exec(kMigrations[v]);
+    if (!status.ok()) {
+      return fail(absl::Status(
+          status.code(), absl::StrCat("migration to schema version ", v + 1,
+                                      ": ", status.message())));
+    }
+  }
+  absl::Status status =
+      c.Exec(absl::StrCat("PRAGMA user_version = ", kLatestVersion, ";",
+                          "PRAGMA application_id = ", kApplicationId)
+                 .c_str());
+  if (!status.ok()) return fail(status);
+  return c.Exec("COMMIT");
+}
+
+}  // namespace
+
+int SqliteStore::LatestSchemaVersion() { return kLatestVersion; }
+
+SqliteStore::SqliteStore(std::string path, std::unique_ptr<Connection> writer,
+                         std::unique_ptr<Connection> reader)
+    : path_(std::move(path)),
+      writer_(std::move(writer)),
+      reader_(std::move(reader)) {}
+
+SqliteStore::~SqliteStore() { (void)Close(); }
+
+absl::Status SqliteStore::Close() {
+  absl::Status status;
+  if (reader_) {
+    status.Update(reader_->Close());
+    reader_.reset();
+  }
+  if (writer_) {
+    if (writer_->db() != nullptr) {
+      // Copy what the WAL holds into the database without waiting for other
+      // connections; the last connection to close also removes the WAL.
+      sqlite3_wal_checkpoint_v2(writer_->db(), nullptr,
+                                SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
+    }
+    status.Update(writer_->Close());
+    writer_.reset();
+  }
+  return status;
+}
+
+absl::StatusOr<v1::ToolRecord> SqliteStore::Save(
+    const v1::ToolRecord& record, const DriftLimitValues& limit) {
+  TCPCAL_RETURN_IF_ERROR(ValidateRecord(record));
+  v1::ToolRecord out = record;
+  if (out.kind() == v1::RECORD_KIND_UNSPECIFIED) {
+    out.set_kind(v1::RECORD_KIND_CAD);
+  }
+  out.clear_drift();
+
+  Connection& c = *writer_;
+  std::lock_guard<std::mutex> lock(c.mu());
+  Transaction txn(c);
+  TCPCAL_RETURN_IF_ERROR(txn.status());
+
+  int64_t previous_revision = 0;
+  {
+    Query q(c, kLatestTool);
+    q.Bind(1, out.robot()).Bind(2, out.tool());
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    if (*row) previous_revision = q.Int(0);
+  }
+  out.set_revision(previous_revision + 1);
+  out.set_saved_at_us(NowMicros());
+  {
+    Query q(c, kLatestLiveToolRecord);
+    q.Bind(1, out.robot()).Bind(2, out.tool());
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    if (*row) {
+      absl::StatusOr<v1::ToolRecord> previous = ParseRecord(q.Text(0), c);
+      if (!previous.ok()) return previous.status();
+      *out.mutable_drift() = ComputeDrift(*previous, out, limit);
+    } else {
+      out.mutable_drift()->set_has_previous(false);  // present, all zero
+    }
+  }
+  {
+    Query q(c, kInsertTool);
+    q.Bind(1, out.robot())
+        .Bind(2, out.tool())
+        .Bind(3, out.revision())
+        .Bind(4, static_cast<int64_t>(out.kind()))
+        .Bind(5, out.saved_at_us())
+        .BindBlob(6, out.SerializeAsString());
+    TCPCAL_RETURN_IF_ERROR(q.Run());
+  }
+  TCPCAL_RETURN_IF_ERROR(txn.Commit());
+  return out;
+}
+
+absl::StatusOr<v1::ToolRecord> SqliteStore::Get(const std::string& robot,
+                                                const std::string& tool) {
+  Connection& c = reader();
+  std::lock_guard<std::mutex> lock(c.mu());
+  Query q(c, kLatestToolRecord);
+  q.Bind(1, robot).Bind(2, tool);
+  absl::StatusOr<bool> row = q.Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return NoTool(robot, tool);
+  absl::StatusOr<v1::ToolRecord> record = ParseRecord(q.Text(0), c);
+  if (!record.ok()) return record.status();
+  if (record->kind() == v1::RECORD_KIND_DELETION) {
+    return absl::NotFoundError(
+        absl::StrCat("tool ", Quoted(tool), " on robot ", Quoted(robot),
+                     " was deleted at revision ", record->revision()));
+  }
+  return record;
+}
+
+absl::StatusOr<std::vector<v1::ToolRecord>> SqliteStore::List(
+    const std::string& robot) {
+  Connection& c = reader();
+  std::lock_guard<std::mutex> lock(c.mu());
+  if (robot.empty()) {
+    Query q(c, kListFleet);
+    return Records(q, c);
+  }
+  Query q(c, kListRobot);
+  q.Bind(1, robot);
+  return Records(q, c);
+}
+
+absl::StatusOr<std::vector<v1::ToolRecord>> SqliteStore::History(
+    const std::string& robot, const std::string& tool) {
+  Connection& c = reader();
+  std::lock_guard<std::mutex> lock(c.mu());
+  Query q(c, kToolHistory);
+  q.Bind(1, robot).Bind(2, tool);
+  absl::StatusOr<std::vector<v1::ToolRecord>> records = Records(q, c);
+  if (records.ok() && records->empty()) return NoTool(robot, tool);
+  return records;
+}
+
+absl::StatusOr<v1::ToolRecord> SqliteStore::Delete(
+    const std::string& robot, const std::string& tool, const std::string& note,
+    const std::string& request_id) {
+  Connection& c = *writer_;
+  std::lock_guard<std::mutex> lock(c.mu());
+  Transaction txn(c);
+  TCPCAL_RETURN_IF_ERROR(txn.status());
+  int64_t revision = 0;
+  {
+    Query q(c, kLatestTool);
+    q.Bind(1, robot).Bind(2, tool);
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return NoTool(robot, tool);
+    revision = q.Int(0);
+    if (q.Int(1) == v1::RECORD_KIND_DELETION) {
+      return absl::NotFoundError(
+          absl::StrCat("tool ", Quoted(tool), " on robot ", Quoted(robot),
+                       " was already deleted at revision ", revision));
+    }
+  }
+  v1::ToolRecord out;
+  out.set_robot(robot);
+  out.set_tool(tool);
+  out.set_revision(revision + 1);
+  out.set_kind(v1::RECORD_KIND_DELETION);
+  out.set_saved_at_us(NowMicros());
+  out.set_note(note);
+  out.set_request_id(request_id);
+  {
+    Query q(c, kInsertTool);
+    q.Bind(1, robot)
+        .Bind(2, tool)
+        .Bind(3, out.revision())
+        .Bind(4, static_cast<int64_t>(out.kind()))
+        .Bind(5, out.saved_at_us())
+        .BindBlob(6, out.SerializeAsString());
+    TCPCAL_RETURN_IF_ERROR(q.Run());
+  }
+  TCPCAL_RETURN_IF_ERROR(txn.Commit());
+  return out;
+}
+
+absl::StatusOr<RobotModelEntry> SqliteStore::SaveModel(
+    const std::string& name, const std::string& model,
+    const std::string& note) {
+  if (name.empty()) return absl::InvalidArgumentError("name: empty");
+  if (model.empty()) return absl::InvalidArgumentError("model: empty");
+  Connection& c = *writer_;
+  std::lock_guard<std::mutex> lock(c.mu());
+  Transaction txn(c);
+  TCPCAL_RETURN_IF_ERROR(txn.status());
+  RobotModelEntry e;
+  {
+    Query q(c, kLatestModel);
+    q.Bind(1, name);
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    e.revision = *row ? q.Int(1) + 1 : 1;
+  }
+  e.name = name;
+  e.saved_at_us = NowMicros();
+  e.model = model;
+  e.note = note;
+  {
+    Query q(c, kInsertModel);
+    q.Bind(1, e.name)
+        .Bind(2, e.revision)
+        .Bind(3, e.saved_at_us)
+        .BindBlob(4, e.model)
+        .Bind(5, e.note)
+        .Bind(6, int64_t{0});
+    TCPCAL_RETURN_IF_ERROR(q.Run());
+  }
+  TCPCAL_RETURN_IF_ERROR(txn.Commit());
+  return e;
+}
+
+absl::StatusOr<RobotModelEntry> SqliteStore::GetModel(const std::string& name) {
+  Connection& c = reader();
+  std::lock_guard<std::mutex> lock(c.mu());
+  Query q(c, kLatestModel);
+  q.Bind(1, name);
+  absl::StatusOr<bool> row = q.Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return NoModel(name);
+  RobotModelEntry e = ModelEntry(q);
+  if (e.deleted) {
+    return absl::NotFoundError(absl::StrCat(
+        "robot model ", Quoted(name), " was deleted at revision ", e.revision));
+  }
+  return e;
+}
+
+absl::StatusOr<std::vector<RobotModelEntry>> SqliteStore::ListModels() {
+  Connection& c = reader();
+  std::lock_guard<std::mutex> lock(c.mu());
+  Query q(c, kListModels);
+  return ModelEntries(q);
+}
+
+absl::StatusOr<std::vector<RobotModelEntry>> SqliteStore::ModelHistory(
+    const std::string& name) {
+  Connection& c = reader();
+  std::lock_guard<std::mutex> lock(c.mu());
+  Query q(c, kModelHistory);
+  q.Bind(1, name);
+  absl::StatusOr<std::vector<RobotModelEntry>> entries = ModelEntries(q);
+  if (entries.ok() && entries->empty()) return NoModel(name);
+  return entries;
+}
+
+absl::StatusOr<RobotModelEntry> SqliteStore::DeleteModel(
+    const std::string& name, const std::string& note) {
+  Connection& c = *writer_;
+  std::lock_guard<std::mutex> lock(c.mu());
+  Transaction txn(c);
+  TCPCAL_RETURN_IF_ERROR(txn.status());
+  RobotModelEntry e;
+  {
+    Query q(c, kLatestModel);
+    q.Bind(1, name);
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return NoModel(name);
+    RobotModelEntry latest = ModelEntry(q);
+    if (latest.deleted) {
+      return absl::NotFoundError(
+          absl::StrCat("robot model ", Quoted(name),
+                       " was already deleted at revision ", latest.revision));
+    }
+    e.revision = latest.revision + 1;
+  }
+  e.name = name;
+  e.saved_at_us = NowMicros();
+  e.note = note;
+  e.deleted = true;
+  {
+    Query q(c, kInsertModel);
+    q.Bind(1, e.name)
+        .Bind(2, e.revision)
+        .Bind(3, e.saved_at_us)
+        .BindBlob(4, e.model)
+        .Bind(5, e.note)
+        .Bind(6, int64_t{1});
+    TCPCAL_RETURN_IF_ERROR(q.Run());
+  }
+  TCPCAL_RETURN_IF_ERROR(txn.Commit());
+  return e;
+}
+
+absl::StatusOr<std::unique_ptr<SqliteStore>> OpenSqliteStore(
+    const std::string& path) {
+  return OpenSqliteStore(path, SqliteStoreOptions());
+}
+
+absl::StatusOr<std::unique_ptr<SqliteStore>> OpenSqliteStore(
+    const std::string& path, const SqliteStoreOptions& options) {
+  namespace fs = std::filesystem;
+  if (path.empty()) {
+    return absl::InvalidArgumentError("database path: empty");
+  }
+  std::error_code ec;
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty()) {
+    fs::create_directories(parent, ec);
+    if (ec) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("database ", Quoted(path), ": cannot create directory ",
+                       Quoted(parent.string()), ": ", ec.message()));
+    }
+  }
+  if (fs::is_directory(path, ec)) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "database ", Quoted(path), ": is a directory, expected a file"));
+  }
+
+  absl::StatusOr<std::unique_ptr<Connection>> writer =
+      Connection::Open(path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
+                       options.busy_timeout_ms);
+  if (!writer.ok()) return writer.status();
+  Connection& w = **writer;
+  {
+    Query q(w, "PRAGMA journal_mode = WAL");
+    absl::StatusOr<bool> row = q.Step();
+    if (!row.ok()) return row.status();
+    const std::string mode = *row ? q.Text(0) : "";
+    if (mode != "wal") {
+      return absl::FailedPreconditionError(
+          absl::StrCat("database ", Quoted(path),
+                       ": cannot use WAL journal mode (got '", mode, "')"));
+    }
+  }
+  TCPCAL_RETURN_IF_ERROR(w.Exec("PRAGMA synchronous = FULL"));
+  TCPCAL_RETURN_IF_ERROR(Migrate(w));
+
+  std::unique_ptr<Connection> reader;
+  if (options.reader_connection) {
+    absl::StatusOr<std::unique_ptr<Connection>> r =
+        Connection::Open(path, SQLITE_OPEN_READWRITE, options.busy_timeout_ms);
+    if (!r.ok()) return r.status();
+    TCPCAL_RETURN_IF_ERROR((*r)->Exec("PRAGMA query_only = ON"));
+    reader = *std::move(r);
+  }
+  return std::unique_ptr<SqliteStore>(
+      new SqliteStore(path, *std::move(writer), std::move(reader)));
+}
+
+}  // namespace tcpcal

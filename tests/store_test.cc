@@ -1,0 +1,883 @@
+// The SQLite tool library and robot-model library, on real files: durability
+// across reopen, history, deletion, ordering, concurrency from threads and
+// from two stores on one file, migrations, and refused input.
+#include <google/protobuf/util/message_differencer.h>
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/sqlite_store.h"
+
+namespace tcpcal {
+namespace {
+
+namespace fs = std::filesystem;
+using ::google::protobuf::util::MessageDifferencer;
+
+// A direct SQLite connection, to look at the file behind the store's back.
+class RawDb {
+ public:
+  explicit RawDb(const std::string& path) {
+    EXPECT_EQ(sqlite3_open(path.c_str(), &db_), SQLITE_OK) << path;
+  }
+  ~RawDb() { sqlite3_close(db_); }
+  void Exec(const std::string& sql) {
+    char* message = nullptr;
+    EXPECT_EQ(sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &message),
+              SQLITE_OK)
+        << sql << ": " << (message ? message : "");
+    sqlite3_free(message);
+  }
+  // The first column of the first row, as text ("" when no row).
+  std::string Query(const std::string& sql) {
+    sqlite3_stmt* stmt = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr),
+              SQLITE_OK)
+        << sql << ": " << sqlite3_errmsg(db_);
+    std::string value;
+    if (stmt && sqlite3_step(stmt) == SQLITE_ROW) {
+      const unsigned char* text = sqlite3_column_text(stmt, 0);
+      value = text ? reinterpret_cast<const char*>(text) : "";
+    }
+    sqlite3_finalize(stmt);
+    return value;
+  }
+
+ private:
+  sqlite3* db_ = nullptr;
+};
+
+class StoreTest : public testing::Test {
+ protected:
+  void SetUp() override {
+    const testing::TestInfo* info =
+        testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(testing::TempDir()) /
+           ("tcpcal_store_" + std::string(info->test_suite_name()) + "_" +
+            info->name() + "_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    path_ = (dir_ / "tools.db").string();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::unique_ptr<SqliteStore> Open() { return Open(path_); }
+  static std::unique_ptr<SqliteStore> Open(const std::string& path) {
+    absl::StatusOr<std::unique_ptr<SqliteStore>> store = OpenSqliteStore(path);
+    EXPECT_TRUE(store.ok()) << store.status();
+    return store.ok() ? *std::move(store) : nullptr;
+  }
+
+  fs::path dir_;
+  std::string path_;
+};
+
+v1::ToolRecord Record(const std::string& robot, const std::string& tool,
+                      double x, double y, double z,
+                      v1::RecordKind kind = v1::RECORD_KIND_CALIBRATION) {
+  v1::ToolRecord r;
+  r.set_robot(robot);
+  r.set_tool(tool);
+  r.set_kind(kind);
+  r.mutable_tcp()->set_x(x);
+  r.mutable_tcp()->set_y(y);
+  r.mutable_tcp()->set_z(z);
+  return r;
+}
+
+// A record with every caller-given field set.
+v1::ToolRecord FullRecord() {
+  v1::ToolRecord r = Record("r1", "gripper", 1.5, -36.25, 114.5);
+  for (double c : {0.01, 0.001, 0.0, 0.001, 0.02, 0.0, 0.0, 0.0, 0.03}) {
+    r.add_tcp_covariance(c);
+  }
+  r.set_method(v1::METHOD_MULTI_APPROACH);
+  r.set_pose_count(12);
+  r.set_inlier_count(11);
+  r.set_rms_residual_mm(0.12);
+  r.set_mean_residual_mm(0.1);
+  r.set_max_residual_mm(0.31);
+  r.set_max_orientation_spread_deg(88.5);
+  r.set_note("after crash in cell 4");
+  r.set_request_id("req-17");
+  r.set_source("four_point.csv");
+  return r;
+}
+
+std::vector<int64_t> Revisions(const std::vector<v1::ToolRecord>& records) {
+  std::vector<int64_t> revisions;
+  for (const v1::ToolRecord& r : records) revisions.push_back(r.revision());
+  return revisions;
+}
+
+std::vector<int64_t> OneTo(int64_t n) {
+  std::vector<int64_t> v;
+  for (int64_t i = 1; i <= n; ++i) v.push_back(i);
+  return v;
+}
+
+int64_t NowMicros() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// --- Saving -----------------------------------------------------------------
+
+TEST_F(StoreTest, SaveAssignsRevisionTimeAndKeepsEveryField) {
+  auto store = Open();
+  const v1::ToolRecord in = FullRecord();
+  const int64_t before = NowMicros();
+  absl::StatusOr<v1::ToolRecord> saved = store->Save(in, DriftLimitValues());
+  const int64_t after = NowMicros();
+  ASSERT_TRUE(saved.ok()) << saved.status();
+  EXPECT_EQ(saved->revision(), 1);
+  EXPECT_GE(saved->saved_at_us(), before);
+  EXPECT_LE(saved->saved_at_us(), after);
+  ASSERT_TRUE(saved->has_drift());
+  EXPECT_FALSE(saved->drift().has_previous());
+  EXPECT_EQ(saved->drift().distance_mm(), 0);
+  EXPECT_FALSE(saved->drift().exceeds_limit());
+
+  // Apart from what the store assigns, the record is what was given.
+  v1::ToolRecord expected = in;
+  expected.set_revision(1);
+  expected.set_saved_at_us(saved->saved_at_us());
+  *expected.mutable_drift() = saved->drift();
+  EXPECT_TRUE(MessageDifferencer::Equals(*saved, expected))
+      << saved->DebugString();
+
+  absl::StatusOr<v1::ToolRecord> got = store->Get("r1", "gripper");
+  ASSERT_TRUE(got.ok()) << got.status();
+  EXPECT_TRUE(MessageDifferencer::Equals(*got, *saved)) << got->DebugString();
+}
+
+TEST_F(StoreTest, SaveIgnoresGivenRevisionTimeAndDrift) {
+  auto store = Open();
+  v1::ToolRecord in = Record("r1", "t", 0, 0, 100);
+  in.set_revision(42);
+  in.set_saved_at_us(5);
+  in.mutable_drift()->set_has_previous(true);
+  in.mutable_drift()->set_distance_mm(9);
+  absl::StatusOr<v1::ToolRecord> saved = store->Save(in, DriftLimitValues());
+  ASSERT_TRUE(saved.ok()) << saved.status();
+  EXPECT_EQ(saved->revision(), 1);
+  EXPECT_GT(saved->saved_at_us(), 5);
+  EXPECT_FALSE(saved->drift().has_previous());
+  EXPECT_EQ(saved->drift().distance_mm(), 0);
+}
+
+TEST_F(StoreTest, UnspecifiedKindIsCad) {
+  auto store = Open();
+  absl::StatusOr<v1::ToolRecord> saved = store->Save(
+      Record("r1", "t", 0, 0, 100, v1::RECORD_KIND_UNSPECIFIED), {});
+  ASSERT_TRUE(saved.ok()) << saved.status();
+  EXPECT_EQ(saved->kind(), v1::RECORD_KIND_CAD);
+  EXPECT_EQ(store->Get("r1", "t")->kind(), v1::RECORD_KIND_CAD);
+}
+
+TEST_F(StoreTest, SaveReportsDriftFromThePreviousRecord) {
+  auto store = Open();
+  v1::ToolRecord first = Record("r1", "t", 0, 0, 250);
+  for (double c : {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0004}) {
+    first.add_tcp_covariance(c);
+  }
+  ASSERT_TRUE(store->Save(first, DriftLimitValues()).ok());
+
+  // 0.2 mm along z; variances along z 0.0004 + 0.0005: sigma 0.03 mm.
+  v1::ToolRecord second = Record("r1", "t", 0, 0, 250.2);
+  for (double c : {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0005}) {
+    second.add_tcp_covariance(c);
+  }
+  absl::StatusOr<v1::ToolRecord> s = store->Save(second, {1.0, 10.0});
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->revision(), 2);
+  const v1::Drift& d = s->drift();
+  EXPECT_TRUE(d.has_previous());
+  EXPECT_EQ(d.previous_revision(), 1);
+  EXPECT_NEAR(d.delta_mm().z(), 0.2, 1e-9);
+  EXPECT_NEAR(d.distance_mm(), 0.2, 1e-9);
+  EXPECT_NEAR(d.sigmas(), 0.2 / 0.03, 1e-6);
+  EXPECT_FALSE(d.exceeds_limit());  // 0.2 mm < 1, 6.7 sigmas < 10
+  EXPECT_EQ(d.limit_mm(), 1.0);
+  EXPECT_EQ(d.limit_sigmas(), 10.0);
+
+  // A bent tool: 3 mm sideways, no covariance, default limits.
+  absl::StatusOr<v1::ToolRecord> bent =
+      store->Save(Record("r1", "t", 3, 0, 250.2), DriftLimitValues());
+  ASSERT_TRUE(bent.ok()) << bent.status();
+  EXPECT_EQ(bent->drift().previous_revision(), 2);
+  EXPECT_NEAR(bent->drift().distance_mm(), 3, 1e-9);
+  EXPECT_TRUE(bent->drift().exceeds_limit());
+  // The drift is stored with the record.
+  EXPECT_TRUE(MessageDifferencer::Equals(*store->Get("r1", "t"), *bent));
+}
+
+TEST_F(StoreTest, AcknowledgedSaveIsCommittedInTheFile) {
+  auto store = Open();
+  ASSERT_TRUE(store->Save(Record("r1", "t", 1, 2, 3), {}).ok());
+  // Another connection sees it at once: the save returned after its COMMIT.
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("SELECT count(*) FROM tool_records WHERE robot = 'r1' "
+                      "AND tool = 't' AND revision = 1"),
+            "1");
+}
+
+TEST_F(StoreTest, SavesSurviveReopen) {
+  std::vector<v1::ToolRecord> saved;
+  {
+    auto store = Open();
+    for (int i = 0; i < 3; ++i) {
+      absl::StatusOr<v1::ToolRecord> s =
+          store->Save(Record("r1", "t", i, 0, 100), DriftLimitValues());
+      ASSERT_TRUE(s.ok()) << s.status();
+      saved.push_back(*s);
+    }
+    absl::StatusOr<v1::ToolRecord> other =
+        store->Save(FullRecord(), DriftLimitValues());
+    ASSERT_TRUE(other.ok());
+    saved.push_back(*other);
+    ASSERT_TRUE(store->Close().ok());
+  }
+  // A clean close checkpoints and removes the WAL.
+  EXPECT_FALSE(fs::exists(path_ + "-wal"));
+
+  auto store = Open();
+  absl::StatusOr<std::vector<v1::ToolRecord>> history =
+      store->History("r1", "t");
+  ASSERT_TRUE(history.ok()) << history.status();
+  ASSERT_EQ(history->size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(MessageDifferencer::Equals((*history)[i], saved[i]));
+  }
+  EXPECT_TRUE(
+      MessageDifferencer::Equals(*store->Get("r1", "gripper"), saved[3]));
+  // Revisions continue after the reopen.
+  EXPECT_EQ(store->Save(Record("r1", "t", 9, 0, 100), {})->revision(), 4);
+}
+
+TEST_F(StoreTest, DestructorClosesCleanly) {
+  {
+    auto store = Open();
+    ASSERT_TRUE(store->Save(Record("r1", "t", 1, 2, 3), {}).ok());
+    ASSERT_TRUE(store->Get("r1", "t").ok());  // the reader has run too
+  }
+  EXPECT_FALSE(fs::exists(path_ + "-wal"));
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("SELECT count(*) FROM tool_records"), "1");
+  EXPECT_EQ(raw.Query("PRAGMA journal_mode"), "wal");  // persistent
+}
+
+// --- History and deletion -------------------------------------------------
+
+TEST_F(StoreTest, HistoryKeepsEveryRecordInOrderWithDeletions) {
+  auto store = Open();
+  ASSERT_TRUE(store
+                  ->Save(Record("r1", "t", 0, 0, 100, v1::RECORD_KIND_CAD),
+                         DriftLimitValues())
+                  .ok());
+  ASSERT_TRUE(store->Save(Record("r1", "t", 0.1, 0, 100), {}).ok());
+  absl::StatusOr<v1::ToolRecord> deletion =
+      store->Delete("r1", "t", "tool scrapped", "req-9");
+  ASSERT_TRUE(deletion.ok()) << deletion.status();
+  EXPECT_EQ(deletion->revision(), 3);
+  EXPECT_EQ(deletion->kind(), v1::RECORD_KIND_DELETION);
+  EXPECT_EQ(deletion->note(), "tool scrapped");
+  EXPECT_EQ(deletion->request_id(), "req-9");
+  EXPECT_FALSE(deletion->has_tcp());
+  EXPECT_GT(deletion->saved_at_us(), 0);
+
+  absl::StatusOr<v1::ToolRecord> got = store->Get("r1", "t");
+  EXPECT_EQ(got.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(got.status().message(),
+            "tool 't' on robot 'r1' was deleted at revision 3");
+  EXPECT_TRUE(store->List("r1")->empty());
+
+  // Deleting again: nothing current to delete.
+  absl::StatusOr<v1::ToolRecord> again = store->Delete("r1", "t", "", "");
+  EXPECT_EQ(again.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_NE(again.status().message().find("already deleted at revision 3"),
+            std::string::npos)
+      << again.status();
+
+  // Saving after a deletion continues the revisions, and the drift is
+  // against the last record that was not a deletion (revision 2).
+  absl::StatusOr<v1::ToolRecord> revived =
+      store->Save(Record("r1", "t", 0.1, 2, 100), {1.0, 0});
+  ASSERT_TRUE(revived.ok()) << revived.status();
+  EXPECT_EQ(revived->revision(), 4);
+  EXPECT_TRUE(revived->drift().has_previous());
+  EXPECT_EQ(revived->drift().previous_revision(), 2);
+  EXPECT_NEAR(revived->drift().distance_mm(), 2, 1e-9);
+  EXPECT_TRUE(revived->drift().exceeds_limit());
+  EXPECT_EQ(store->Get("r1", "t")->revision(), 4);
+
+  absl::StatusOr<std::vector<v1::ToolRecord>> history =
+      store->History("r1", "t");
+  ASSERT_TRUE(history.ok()) << history.status();
+  EXPECT_EQ(Revisions(*history), OneTo(4));
+  std::vector<v1::RecordKind> kinds;
+  for (const v1::ToolRecord& r : *history) kinds.push_back(r.kind());
+  EXPECT_EQ(kinds, (std::vector<v1::RecordKind>{
+                       v1::RECORD_KIND_CAD, v1::RECORD_KIND_CALIBRATION,
+                       v1::RECORD_KIND_DELETION, v1::RECORD_KIND_CALIBRATION}));
+  // saved_at_us never decreases along the history (one clock, in order).
+  for (size_t i = 1; i < history->size(); ++i) {
+    EXPECT_GE((*history)[i].saved_at_us(), (*history)[i - 1].saved_at_us());
+  }
+}
+
+TEST_F(StoreTest, UnknownToolsAreNotFoundWithClearMessages) {
+  auto store = Open();
+  ASSERT_TRUE(store->Save(Record("r1", "t", 0, 0, 1), {}).ok());
+  absl::StatusOr<v1::ToolRecord> got = store->Get("r1", "nope");
+  EXPECT_EQ(got.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(got.status().message(), "no tool 'nope' on robot 'r1'");
+  EXPECT_EQ(store->Get("r2", "t").status().message(),
+            "no tool 't' on robot 'r2'");
+  absl::StatusOr<std::vector<v1::ToolRecord>> history =
+      store->History("r1", "nope");
+  EXPECT_EQ(history.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(history.status().message(), "no tool 'nope' on robot 'r1'");
+  absl::StatusOr<v1::ToolRecord> deleted = store->Delete("r1", "nope", "", "");
+  EXPECT_EQ(deleted.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(deleted.status().message(), "no tool 'nope' on robot 'r1'");
+  // None of that wrote anything.
+  EXPECT_EQ(Revisions(*store->History("r1", "t")), OneTo(1));
+}
+
+// --- Listing ----------------------------------------------------------------
+
+TEST_F(StoreTest, ListOrdersByRobotThenToolAndFilters) {
+  auto store = Open();
+  // Saved out of order; r10 sorts between r1 and r2 (byte-wise).
+  const std::vector<std::pair<std::string, std::string>> keys = {
+      {"r2", "b"}, {"r1", "z"}, {"r10", "a"},  {"r1", "a"},
+      {"r2", "a"}, {"r1", "m"}, {"r1", "gone"}};
+  for (const auto& [robot, tool] : keys) {
+    ASSERT_TRUE(store->Save(Record(robot, tool, 0, 0, 1), {}).ok());
+  }
+  // r1/a gets a second revision: List shows the current one.
+  ASSERT_TRUE(store->Save(Record("r1", "a", 0, 0, 2), {}).ok());
+  ASSERT_TRUE(store->Delete("r1", "gone", "", "").ok());
+
+  auto names = [](const std::vector<v1::ToolRecord>& records) {
+    std::vector<std::string> out;
+    for (const v1::ToolRecord& r : records) {
+      out.push_back(r.robot() + "/" + r.tool());
+    }
+    return out;
+  };
+  absl::StatusOr<std::vector<v1::ToolRecord>> fleet = store->List("");
+  ASSERT_TRUE(fleet.ok()) << fleet.status();
+  EXPECT_EQ(names(*fleet), (std::vector<std::string>{"r1/a", "r1/m", "r1/z",
+                                                     "r10/a", "r2/a", "r2/b"}));
+  EXPECT_EQ((*fleet)[0].revision(), 2);
+  EXPECT_EQ((*fleet)[0].tcp().z(), 2);
+
+  absl::StatusOr<std::vector<v1::ToolRecord>> r1 = store->List("r1");
+  ASSERT_TRUE(r1.ok()) << r1.status();
+  EXPECT_EQ(names(*r1), (std::vector<std::string>{"r1/a", "r1/m", "r1/z"}));
+  EXPECT_EQ(names(*store->List("r2")),
+            (std::vector<std::string>{"r2/a", "r2/b"}));
+
+  absl::StatusOr<std::vector<v1::ToolRecord>> none = store->List("r3");
+  ASSERT_TRUE(none.ok()) << none.status();  // an unknown robot: empty, OK
+  EXPECT_TRUE(none->empty());
+}
+
+// --- Invalid input ----------------------------------------------------------
+
+TEST_F(StoreTest, InvalidRecordsAreRefusedWithMessages) {
+  auto store = Open();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    std::string what;
+    v1::ToolRecord record;
+    std::string message;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"empty robot", Record("", "t", 0, 0, 1), "robot: empty"});
+  cases.push_back({"empty tool", Record("r", "", 0, 0, 1), "tool: empty"});
+  cases.push_back({"nan tcp", Record("r", "t", 0, nan, 1), "tcp: not finite"});
+  cases.push_back({"inf tcp", Record("r", "t", inf, 0, 1), "tcp: not finite"});
+  {
+    v1::ToolRecord r = Record("r", "t", 0, 0, 1);
+    r.clear_tcp();
+    cases.push_back({"no tcp", r, "tcp: missing"});
+  }
+  {
+    v1::ToolRecord r = Record("r", "t", 0, 0, 1);
+    for (int i = 0; i < 3; ++i) r.add_tcp_covariance(1);
+    cases.push_back({"3 covariance values", r,
+                     "tcp_covariance: 3 values, expected 0 or 9"});
+  }
+  {
+    v1::ToolRecord r = Record("r", "t", 0, 0, 1);
+    for (int i = 0; i < 9; ++i) r.add_tcp_covariance(i == 4 ? nan : 1);
+    cases.push_back({"nan covariance", r, "tcp_covariance[4]: not finite"});
+  }
+  cases.push_back({"deletion kind",
+                   Record("r", "t", 0, 0, 1, v1::RECORD_KIND_DELETION),
+                   "kind: RECORD_KIND_DELETION cannot be saved"});
+  cases.push_back({"unknown kind",
+                   Record("r", "t", 0, 0, 1, static_cast<v1::RecordKind>(42)),
+                   "kind: unknown value 42"});
+  for (const Case& c : cases) {
+    absl::StatusOr<v1::ToolRecord> saved =
+        store->Save(c.record, DriftLimitValues());
+    EXPECT_EQ(saved.status().code(), absl::StatusCode::kInvalidArgument)
+        << c.what;
+    EXPECT_NE(saved.status().message().find(c.message), std::string::npos)
+        << c.what << ": " << saved.status();
+  }
+  // Nothing was written.
+  EXPECT_TRUE(store->List("")->empty());
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("SELECT count(*) FROM tool_records"), "0");
+}
+
+// --- Concurrency ------------------------------------------------------------
+
+// 8 threads save concurrently to 4 shared tools while 2 more read; every
+// save gets its own revision and none is lost.
+TEST_F(StoreTest, ConcurrentSavesLoseNothing) {
+  constexpr int kThreads = 8;
+  constexpr int kSavesPerThread = 40;
+  constexpr int kTools = 4;
+  auto store = Open();
+  std::atomic<int> failures{0};
+  std::atomic<bool> writing{true};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < kSavesPerThread; ++i) {
+        v1::ToolRecord r =
+            Record("r1", "tool" + std::to_string(i % kTools), t, i, 100);
+        r.set_note(std::to_string(t) + "/" + std::to_string(i));
+        absl::StatusOr<v1::ToolRecord> s = store->Save(r, DriftLimitValues());
+        if (!s.ok()) {
+          ADD_FAILURE() << s.status();
+          ++failures;
+        }
+      }
+    });
+  }
+  std::vector<std::thread> readers;
+  for (int t = 0; t < 2; ++t) {
+    readers.emplace_back([&] {
+      while (writing) {
+        absl::StatusOr<v1::ToolRecord> got = store->Get("r1", "tool0");
+        if (!got.ok() && got.status().code() != absl::StatusCode::kNotFound) {
+          ADD_FAILURE() << got.status();
+          ++failures;
+        }
+        absl::StatusOr<std::vector<v1::ToolRecord>> list = store->List("");
+        if (!list.ok() || list->size() > kTools) {
+          ADD_FAILURE() << list.status();
+          ++failures;
+        }
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  writing = false;
+  for (std::thread& t : readers) t.join();
+  ASSERT_EQ(failures, 0);
+
+  constexpr int kPerTool = kThreads * kSavesPerThread / kTools;
+  std::set<std::string> notes;
+  for (int k = 0; k < kTools; ++k) {
+    absl::StatusOr<std::vector<v1::ToolRecord>> history =
+        store->History("r1", "tool" + std::to_string(k));
+    ASSERT_TRUE(history.ok()) << history.status();
+    EXPECT_EQ(Revisions(*history), OneTo(kPerTool));
+    for (size_t i = 0; i < history->size(); ++i) {
+      const v1::ToolRecord& r = (*history)[i];
+      notes.insert(r.note());
+      // Each drift is against the revision just before it.
+      EXPECT_EQ(r.drift().has_previous(), i > 0);
+      EXPECT_EQ(r.drift().previous_revision(), static_cast<int64_t>(i));
+    }
+  }
+  EXPECT_EQ(notes.size(), static_cast<size_t>(kThreads * kSavesPerThread));
+  ASSERT_TRUE(store->Close().ok());
+
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(raw.Query("SELECT count(*) FROM tool_records"),
+            std::to_string(kThreads * kSavesPerThread));
+}
+
+// Two stores on one file, as two server processes would be: their write
+// transactions wait for each other (busy timeout) and nothing is lost.
+TEST_F(StoreTest, TwoStoresOnOneFileLoseNothing) {
+  constexpr int kSaves = 60;
+  auto a = Open();
+  auto b = Open();
+  std::atomic<int> failures{0};
+  auto run = [&](SqliteStore* store, const std::string& who) {
+    for (int i = 0; i < kSaves; ++i) {
+      v1::ToolRecord r = Record("r1", "shared", i, 0, 100);
+      r.set_note(who + std::to_string(i));
+      absl::StatusOr<v1::ToolRecord> s = store->Save(r, DriftLimitValues());
+      if (!s.ok()) {
+        ADD_FAILURE() << s.status();
+        ++failures;
+      }
+      absl::StatusOr<RobotModelEntry> m =
+          store->SaveModel("ur10", "model " + who, who);
+      if (!m.ok()) {
+        ADD_FAILURE() << m.status();
+        ++failures;
+      }
+    }
+  };
+  std::thread ta(run, a.get(), "a");
+  std::thread tb(run, b.get(), "b");
+  ta.join();
+  tb.join();
+  ASSERT_EQ(failures, 0);
+
+  // Each store sees the other's saves.
+  for (SqliteStore* store : {a.get(), b.get()}) {
+    absl::StatusOr<std::vector<v1::ToolRecord>> history =
+        store->History("r1", "shared");
+    ASSERT_TRUE(history.ok()) << history.status();
+    EXPECT_EQ(Revisions(*history), OneTo(2 * kSaves));
+    std::set<std::string> notes;
+    for (const v1::ToolRecord& r : *history) notes.insert(r.note());
+    EXPECT_EQ(notes.size(), 2u * kSaves);
+    absl::StatusOr<std::vector<RobotModelEntry>> models =
+        store->ModelHistory("ur10");
+    ASSERT_TRUE(models.ok()) << models.status();
+    ASSERT_EQ(models->size(), 2u * kSaves);
+    for (int i = 0; i < 2 * kSaves; ++i) {
+      EXPECT_EQ((*models)[i].revision, i + 1);
+    }
+  }
+  ASSERT_TRUE(a->Close().ok());
+  ASSERT_TRUE(b->Close().ok());
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("PRAGMA integrity_check"), "ok");
+}
+
+// Several stores opening one fresh file at the same moment (two servers
+// started together): one creates the schema, the others wait, none fails.
+TEST_F(StoreTest, ConcurrentOpensOfAFreshFile) {
+  constexpr int kStores = 4;
+  std::vector<std::unique_ptr<SqliteStore>> stores(kStores);
+  std::vector<absl::Status> statuses(kStores);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kStores; ++i) {
+    threads.emplace_back([&, i] {
+      absl::StatusOr<std::unique_ptr<SqliteStore>> s = OpenSqliteStore(path_);
+      statuses[i] = s.status();
+      if (!s.ok()) return;
+      stores[i] = *std::move(s);
+      statuses[i] = stores[i]->Save(Record("r1", "t", i, 0, 1), {}).status();
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (int i = 0; i < kStores; ++i)
+    EXPECT_TRUE(statuses[i].ok()) << statuses[i];
+  ASSERT_TRUE(stores[0] != nullptr);
+  EXPECT_EQ(Revisions(*stores[0]->History("r1", "t")), OneTo(kStores));
+}
+
+// --- Opening and migrations -------------------------------------------------
+
+TEST_F(StoreTest, FreshFileGetsTheLatestSchemaVersion) {
+  ASSERT_GE(SqliteStore::LatestSchemaVersion(), 2);
+  ASSERT_TRUE(Open() != nullptr);
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("PRAGMA user_version"),
+            std::to_string(SqliteStore::LatestSchemaVersion()));
+  EXPECT_EQ(raw.Query("PRAGMA journal_mode"), "wal");
+  EXPECT_EQ(raw.Query("SELECT count(*) FROM sqlite_schema WHERE type = "
+                      "'table' AND name IN ('tool_records', 'robot_models')"),
+            "2");
+}
+
+TEST_F(StoreTest, ReopeningIsIdempotent) {
+  for (int i = 0; i < 3; ++i) {
+    auto store = Open();
+    ASSERT_TRUE(store != nullptr);
+    absl::StatusOr<v1::ToolRecord> s =
+        store->Save(Record("r1", "t", i, 0, 1), {});
+    ASSERT_TRUE(s.ok()) << s.status();
+    EXPECT_EQ(s->revision(), i + 1);
+  }
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("PRAGMA user_version"),
+            std::to_string(SqliteStore::LatestSchemaVersion()));
+  EXPECT_EQ(raw.Query("SELECT count(*) FROM sqlite_schema WHERE type = "
+                      "'table'"),
+            "2");
+}
+
+TEST_F(StoreTest, OlderSchemaIsMigratedKeepingItsData) {
+  {
+    auto store = Open();
+    ASSERT_TRUE(store->Save(FullRecord(), {}).ok());
+  }
+  {
+    // Make the file what version 1 wrote: the tool library only.
+    RawDb raw(path_);
+    raw.Exec("DROP TABLE robot_models; PRAGMA user_version = 1;");
+  }
+  auto store = Open();
+  ASSERT_TRUE(store != nullptr);
+  EXPECT_EQ(store->Get("r1", "gripper")->note(), "after crash in cell 4");
+  absl::StatusOr<RobotModelEntry> m = store->SaveModel("ur10", "bytes", "");
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ(m->revision, 1);
+  store.reset();
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("PRAGMA user_version"),
+            std::to_string(SqliteStore::LatestSchemaVersion()));
+}
+
+TEST_F(StoreTest, NewerSchemaIsRefused) {
+  ASSERT_TRUE(Open() != nullptr);
+  const int newer = SqliteStore::LatestSchemaVersion() + 1;
+  {
+    RawDb raw(path_);
+    raw.Exec("PRAGMA user_version = " + std::to_string(newer));
+  }
+  absl::StatusOr<std::unique_ptr<SqliteStore>> store = OpenSqliteStore(path_);
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition);
+  const std::string message(store.status().message());
+  EXPECT_NE(message.find(path_), std::string::npos) << message;
+  EXPECT_NE(message.find("schema version " + std::to_string(newer) +
+                         " is newer than this tcpcal supports"),
+            std::string::npos)
+      << message;
+  // Refusing changed nothing.
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("PRAGMA user_version"), std::to_string(newer));
+}
+
+TEST_F(StoreTest, AnotherApplicationsDatabaseIsRefused) {
+  {
+    RawDb raw(path_);
+    raw.Exec("CREATE TABLE customers (name TEXT)");
+  }
+  absl::StatusOr<std::unique_ptr<SqliteStore>> store = OpenSqliteStore(path_);
+  ASSERT_FALSE(store.ok());
+  EXPECT_NE(store.status().message().find("not a tcpcal database"),
+            std::string::npos)
+      << store.status();
+  RawDb raw(path_);
+  EXPECT_EQ(raw.Query("SELECT count(*) FROM sqlite_schema"), "1");
+}
+
+TEST_F(StoreTest, AFileThatIsNotADatabaseIsRefused) {
+  std::ofstream(path_) << "robot,tool,x,y,z\n" << std::string(4096, 'x');
+  absl::StatusOr<std::unique_ptr<SqliteStore>> store = OpenSqliteStore(path_);
+  ASSERT_FALSE(store.ok());
+  const std::string message(store.status().message());
+  EXPECT_NE(message.find(path_), std::string::npos) << message;
+  EXPECT_NE(message.find("file is not a database"), std::string::npos)
+      << message;
+}
+
+TEST_F(StoreTest, CreatesMissingParentDirectories) {
+  const std::string nested = (dir_ / "var" / "lib" / "tcpcal.db").string();
+  auto store = Open(nested);
+  ASSERT_TRUE(store != nullptr);
+  EXPECT_TRUE(store->Save(Record("r1", "t", 0, 0, 1), {}).ok());
+  EXPECT_TRUE(fs::is_regular_file(nested));
+}
+
+TEST_F(StoreTest, UnopenablePathsGiveClearErrors) {
+  // A directory.
+  absl::StatusOr<std::unique_ptr<SqliteStore>> dir =
+      OpenSqliteStore(dir_.string());
+  ASSERT_FALSE(dir.ok());
+  EXPECT_NE(dir.status().message().find(dir_.string()), std::string::npos);
+  EXPECT_NE(dir.status().message().find("is a directory"), std::string::npos)
+      << dir.status();
+
+  // Under a regular file.
+  const std::string file = (dir_ / "plain.txt").string();
+  std::ofstream(file) << "x";
+  const std::string under = file + "/sub/tools.db";
+  absl::StatusOr<std::unique_ptr<SqliteStore>> bad = OpenSqliteStore(under);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find(under), std::string::npos)
+      << bad.status();
+  EXPECT_NE(bad.status().message().find("cannot create directory"),
+            std::string::npos)
+      << bad.status();
+
+  EXPECT_EQ(OpenSqliteStore("").status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(StoreTest, ReadOnlyDirectoryGivesSqlitesMessage) {
+  if (geteuid() == 0) GTEST_SKIP() << "root ignores permissions";
+  const fs::path ro = dir_ / "ro";
+  fs::create_directories(ro);
+  fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
+  const std::string path = (ro / "tools.db").string();
+  absl::StatusOr<std::unique_ptr<SqliteStore>> store = OpenSqliteStore(path);
+  fs::permissions(ro, fs::perms::owner_all);
+  ASSERT_FALSE(store.ok());
+  EXPECT_NE(store.status().message().find(path), std::string::npos)
+      << store.status();
+  EXPECT_NE(store.status().message().find("unable to open database file"),
+            std::string::npos)
+      << store.status();
+}
+
+// --- Robot models -----------------------------------------------------------
+
+TEST_F(StoreTest, RobotModelsKeepHistoryAndDeletions) {
+  auto store = Open();
+  // Opaque bytes, NULs included, kept exactly.
+  const std::string v1_bytes("\x0a\x04ur10\x00\xff\x01", 9);
+  const std::string v2_bytes("\x0a\x04ur10\x00\xfe", 8);
+  absl::StatusOr<RobotModelEntry> first =
+      store->SaveModel("ur10", v1_bytes, "from the vendor");
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_EQ(first->name, "ur10");
+  EXPECT_EQ(first->revision, 1);
+  EXPECT_GT(first->saved_at_us, 0);
+  EXPECT_FALSE(first->deleted);
+  absl::StatusOr<RobotModelEntry> second =
+      store->SaveModel("ur10", v2_bytes, "calibrated");
+  ASSERT_TRUE(second.ok());
+  EXPECT_EQ(second->revision, 2);
+  ASSERT_TRUE(store->SaveModel("kr6", "k", "").ok());
+  ASSERT_TRUE(store->SaveModel("abb", "a", "").ok());
+
+  absl::StatusOr<RobotModelEntry> got = store->GetModel("ur10");
+  ASSERT_TRUE(got.ok()) << got.status();
+  EXPECT_EQ(got->revision, 2);
+  EXPECT_EQ(got->model, v2_bytes);
+  EXPECT_EQ(got->note, "calibrated");
+  EXPECT_EQ(got->saved_at_us, second->saved_at_us);
+
+  auto names = [](const std::vector<RobotModelEntry>& entries) {
+    std::vector<std::string> out;
+    for (const RobotModelEntry& e : entries) out.push_back(e.name);
+    return out;
+  };
+  EXPECT_EQ(names(*store->ListModels()),
+            (std::vector<std::string>{"abb", "kr6", "ur10"}));
+  EXPECT_EQ(store->ListModels()->back().revision, 2);
+
+  absl::StatusOr<RobotModelEntry> deletion =
+      store->DeleteModel("kr6", "retired");
+  ASSERT_TRUE(deletion.ok()) << deletion.status();
+  EXPECT_TRUE(deletion->deleted);
+  EXPECT_EQ(deletion->revision, 2);
+  EXPECT_TRUE(deletion->model.empty());
+  EXPECT_EQ(store->GetModel("kr6").status().message(),
+            "robot model 'kr6' was deleted at revision 2");
+  EXPECT_EQ(store->GetModel("kr6").status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(names(*store->ListModels()),
+            (std::vector<std::string>{"abb", "ur10"}));
+  EXPECT_EQ(store->DeleteModel("kr6", "").status().code(),
+            absl::StatusCode::kNotFound);
+
+  // Saved again after the deletion: revision 3.
+  EXPECT_EQ(store->SaveModel("kr6", "k2", "")->revision, 3);
+  absl::StatusOr<std::vector<RobotModelEntry>> history =
+      store->ModelHistory("kr6");
+  ASSERT_TRUE(history.ok()) << history.status();
+  ASSERT_EQ(history->size(), 3u);
+  EXPECT_EQ((*history)[0].model, "k");
+  EXPECT_TRUE((*history)[1].deleted);
+  EXPECT_EQ((*history)[1].note, "retired");
+  EXPECT_EQ((*history)[2].model, "k2");
+
+  // Survives a reopen, bytes intact.
+  store.reset();
+  store = Open();
+  absl::StatusOr<std::vector<RobotModelEntry>> ur10 =
+      store->ModelHistory("ur10");
+  ASSERT_TRUE(ur10.ok()) << ur10.status();
+  ASSERT_EQ(ur10->size(), 2u);
+  EXPECT_EQ((*ur10)[0].model, v1_bytes);
+  EXPECT_EQ((*ur10)[0].note, "from the vendor");
+  EXPECT_EQ((*ur10)[1].model, v2_bytes);
+}
+
+TEST_F(StoreTest, RobotModelErrors) {
+  auto store = Open();
+  EXPECT_EQ(store->SaveModel("", "m", "").status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(store->SaveModel("", "m", "").status().message(), "name: empty");
+  EXPECT_EQ(store->SaveModel("ur10", "", "").status().message(),
+            "model: empty");
+  EXPECT_EQ(store->GetModel("ur10").status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->GetModel("ur10").status().message(),
+            "no robot model 'ur10'");
+  EXPECT_EQ(store->ModelHistory("ur10").status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(store->DeleteModel("ur10", "").status().code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_TRUE(store->ListModels()->empty());
+}
+
+TEST_F(StoreTest, ConcurrentModelSavesLoseNothing) {
+  constexpr int kThreads = 4;
+  constexpr int kSaves = 25;
+  auto store = Open();
+  std::vector<std::thread> threads;
+  std::atomic<int> failures{0};
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < kSaves; ++i) {
+        if (!store->SaveModel("ur10", "m", std::to_string(t * kSaves + i))
+                 .ok()) {
+          ++failures;
+        }
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(failures, 0);
+  absl::StatusOr<std::vector<RobotModelEntry>> history =
+      store->ModelHistory("ur10");
+  ASSERT_TRUE(history.ok()) << history.status();
+  ASSERT_EQ(history->size(), static_cast<size_t>(kThreads * kSaves));
+  std::set<std::string> notes;
+  for (size_t i = 0; i < history->size(); ++i) {
+    EXPECT_EQ((*history)[i].revision, static_cast<int64_t>(i + 1));
+    notes.insert((*history)[i].note);
+  }
+  EXPECT_EQ(notes.size(), static_cast<size_t>(kThreads * kSaves));
+}
+
+// The store is usable through its interfaces alone (what the service sees).
+TEST_F(StoreTest, WorksThroughTheInterfaces) {
+  auto store = Open();
+  ToolStore& tools = *store;
+  RobotModelStore& models = *store;
+  ASSERT_TRUE(tools.Save(Record("r1", "t", 0, 0, 1), {}).ok());
+  ASSERT_TRUE(models.SaveModel("ur10", "m", "").ok());
+  EXPECT_EQ(tools.List("")->size(), 1u);
+  EXPECT_EQ(models.ListModels()->size(), 1u);
+}
+
+}  // namespace
+}  // namespace tcpcal
