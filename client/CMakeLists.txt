@@ -1,4 +1,4 @@
-# Reading approach logs into proto problems, and the tcpcal CLI.
+# Reading approach logs into proto problems (no gRPC).
 add_library(tcpcal_client
   approach_log.cc
 )
@@ -8,14 +8,28 @@ target_link_libraries(tcpcal_client
   PUBLIC tcpcal::proto tcpcal::solver absl::status absl::statusor absl::strings
 )
 
+# tcpcal::Client, the thin C++ client library of tcpcal-server.
+add_library(tcpcal_rpc_client
+  client.cc
+)
+add_library(tcpcal::rpc_client ALIAS tcpcal_rpc_client)
+target_include_directories(tcpcal_rpc_client PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tcpcal_rpc_client
+  PUBLIC tcpcal::client tcpcal::grpc gRPC::grpc++ absl::status absl::statusor
+  PRIVATE absl::strings
+)
+
+# The tcpcal command line.
 add_library(tcpcal_cli
   cli.cc
+  cli_tools.cc
   output.cc
 )
 add_library(tcpcal::cli ALIAS tcpcal_cli)
 target_include_directories(tcpcal_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_cli
-  PUBLIC tcpcal::client tcpcal::engine absl::strings absl::str_format
+  PUBLIC tcpcal::client tcpcal::rpc_client tcpcal::engine absl::strings
+         absl::str_format absl::time
 )
 
 add_executable(tcpcal tcpcal_main.cc)

@@ -7,9 +7,12 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "client/approach_log.h"
+#include "client/cli_tools.h"
+#include "client/client.h"
 #include "client/output.h"
 #include "server/batch.h"
 #include "server/convert.h"
@@ -23,10 +26,15 @@ constexpr char kUsage[] = R"(tcpcal: tool centre point calibration
 
 usage:
   tcpcal solve [options] FILE...   calibrate the approach logs in FILE...
-  tcpcal help [solve]              this text, or the options of solve
+                                   (locally, or on tcpcal-server: --server)
+  tcpcal tools list [ROBOT]        the tool library of tcpcal-server
+  tcpcal tools show ROBOT TOOL
+  tcpcal tools history ROBOT TOOL
+  tcpcal tools delete ROBOT TOOL
+  tcpcal help [solve|tools]        this text, or the options of a command
   tcpcal --version
 
-Run `tcpcal solve --help` for the options of solve.
+Run `tcpcal solve --help` or `tcpcal tools --help` for their options.
 )";
 
 constexpr char kSolveUsage[] = R"(usage: tcpcal solve [options] FILE...
@@ -58,14 +66,28 @@ estimation:
                        K sigma (default 4.03, the 3-dof chi-square 99.9% point)
   --formulation NAME   pivot (default: TCP and one pin per group) | pairwise
                        (the paper's (A_j - A_i) r = 0 over pose pairs)
+server (default: solve here, in this process):
+  --server HOST:PORT   solve on tcpcal-server instead (same results, same
+                       output); $TCPCAL_SERVER is not read: say it here
+  --save               store each OK result in the server's tool library
+                       under its robot and tool (needs --server); the
+                       revision and drift of each save go to stderr
+  --max-rms MM         with --save: do not save a result whose RMS residual
+                       exceeds MM
+  --max-residual MM    with --save: do not save a result whose largest
+                       residual exceeds MM
+  --note TEXT          with --save: a note kept with each saved record
+  --timeout S          with --server: give up after S seconds (default: 60
+                       plus 10 ms per problem)
 output:
   --format NAME        text (default: a table) | json (the protobuf JSON of
                        the batch response, every field printed)
   --threads N          solver threads (default: all cores)
-  --quiet              no progress on stderr
+  --quiet              no progress (nor save reports) on stderr
 
 exit status: 0 every problem OK, 1 some problem not OK (underdetermined,
-invalid input, failed), 2 bad usage or a file refused as a whole.
+invalid input, failed), 2 bad usage or a file refused as a whole, 3 the
+server could not be reached or failed the call.
 )";
 
 struct SolveFlags {
@@ -79,6 +101,12 @@ struct SolveFlags {
   bool json = false;
   int threads = 0;
   bool quiet = false;
+  std::string server;
+  bool save = false;
+  double max_rms = 0.0;
+  double max_residual = 0.0;
+  std::string note;
+  double timeout_s = 0.0;
 };
 
 bool ParseNumbers(const std::string& flag, const std::string& text,
@@ -156,6 +184,10 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
       flags->quiet = true;
       continue;
     }
+    if (arg == "--save") {
+      flags->save = true;
+      continue;
+    }
     if (!take_value()) return false;
     std::vector<double> numbers;
     double number = 0.0;
@@ -219,6 +251,22 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
         return false;
       }
       flags->json = value == "json";
+    } else if (arg == "--server") {
+      flags->server = value;
+    } else if (arg == "--max-rms") {
+      if (!ParseNonNegative(arg, value, &flags->max_rms, error)) return false;
+    } else if (arg == "--max-residual") {
+      if (!ParseNonNegative(arg, value, &flags->max_residual, error)) {
+        return false;
+      }
+    } else if (arg == "--note") {
+      flags->note = value;
+    } else if (arg == "--timeout") {
+      if (!ParseNonNegative(arg, value, &flags->timeout_s, error) ||
+          flags->timeout_s == 0.0) {
+        *error = absl::StrCat(arg, ": '", value, "' is not a number > 0");
+        return false;
+      }
     } else if (arg == "--threads") {
       if (!absl::SimpleAtoi(value, &flags->threads) || flags->threads < 0) {
         *error = absl::StrCat("--threads: '", value, "' is not a count");
@@ -231,6 +279,16 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
   }
   if (flags->files.empty() && !flags->cad_tcp) {
     *error = "no FILE given";
+    return false;
+  }
+  if (flags->save && flags->server.empty()) {
+    *error = "--save stores in the tool library of a server: give --server";
+    return false;
+  }
+  if (flags->server.empty() &&
+      (flags->max_rms > 0.0 || flags->max_residual > 0.0 ||
+       !flags->note.empty() || flags->timeout_s > 0.0)) {
+    *error = "--max-rms, --max-residual, --note and --timeout need --server";
     return false;
   }
   if (flags->pin && flags->reference_tcp) {
@@ -301,6 +359,98 @@ class Progress {
   std::chrono::steady_clock::time_point last_ = start_;
 };
 
+// Prints the results; the exit code they call for.
+int Finish(const SolveFlags& flags, const v1::BatchResponse& response,
+           bool refused, std::ostream& out) {
+  out << (flags.json ? ToJson(response) : ToTable(response));
+  if (refused) return kExitRefused;
+  for (const v1::Result& r : response.results()) {
+    if (r.status() != v1::STATUS_OK) return kExitNotOk;
+  }
+  return kExitOk;
+}
+
+// One line on stderr per save asked for: its revision and drift, or why it
+// was not saved. A drift over the limit is always reported.
+void ReportSave(const v1::Result& result, const v1::SaveOutcome& save,
+                bool quiet, std::ostream& err) {
+  const std::string who = absl::StrCat(result.robot(), "/", result.tool());
+  if (!save.saved()) {
+    if (!quiet) err << "tcpcal: " << who << ": " << save.reason() << "\n";
+    return;
+  }
+  const v1::ToolRecord& record = save.record();
+  const v1::Drift& drift = record.drift();
+  if (drift.exceeds_limit()) {
+    err << absl::StrFormat(
+        "tcpcal: warning: %s moved %.3f mm (%.1f sigma) since revision %d, "
+        "over the drift limit (%.3g mm, %.3g sigma): a bent or crashed tool?\n",
+        who, drift.distance_mm(), drift.sigmas(), drift.previous_revision(),
+        drift.limit_mm(), drift.limit_sigmas());
+  }
+  if (quiet) return;
+  err << "tcpcal: " << who << ": saved revision " << record.revision();
+  if (drift.has_previous()) {
+    err << absl::StrFormat(", drift %.3f mm (%.1f sigma) from revision %d",
+                           drift.distance_mm(), drift.sigmas(),
+                           drift.previous_revision());
+  }
+  err << "\n";
+}
+
+// Solves on tcpcal-server through one CalibrateBatch stream. Problems with
+// bad rows are answered here, as the local solve does; the others go to the
+// server and their results land at their problem's place.
+absl::Status SolveRemote(const SolveFlags& flags,
+                         const std::vector<v1::Problem>& problems,
+                         const std::vector<std::string>& row_errors,
+                         Progress& progress, v1::BatchResponse* response,
+                         std::ostream& err) {
+  std::vector<v1::CalibrateRequest> requests;
+  std::vector<int> slot;
+  for (size_t i = 0; i < problems.size(); ++i) {
+    if (!row_errors[i].empty()) {
+      *response->mutable_results(i) =
+          InvalidInputResult(problems[i], row_errors[i]);
+      continue;
+    }
+    v1::CalibrateRequest& request = requests.emplace_back();
+    *request.mutable_problem() = problems[i];
+    if (flags.save) {
+      v1::SaveRequest* save = request.mutable_save();
+      save->set_save(true);
+      save->set_max_rms_mm(flags.max_rms);
+      save->set_max_residual_mm(flags.max_residual);
+      save->set_note(flags.note);
+    }
+    slot.push_back(static_cast<int>(i));
+  }
+  if (requests.empty()) return absl::OkStatus();
+  ClientOptions options;
+  options.address = flags.server;
+  Client client(options);
+  StreamOptions stream;
+  if (flags.timeout_s > 0.0) {
+    stream.timeout = std::chrono::milliseconds(
+        static_cast<int64_t>(std::ceil(flags.timeout_s * 1000.0)));
+  }
+  const int total = static_cast<int>(requests.size());
+  int done = 0;
+  absl::Status status = client.CalibrateBatch(
+      requests,
+      [&](int64_t index, v1::CalibrateResponse&& answer) {
+        if (index < 0 || index >= total) return;
+        v1::Result* result = response->mutable_results(slot[index]);
+        *result = std::move(*answer.mutable_result());
+        if (answer.has_save()) {
+          ReportSave(*result, answer.save(), flags.quiet, err);
+        }
+        progress.Update(++done, total);
+      },
+      stream);
+  return status;
+}
+
 int RunSolve(const std::vector<std::string>& args, std::ostream& out,
              std::ostream& err) {
   SolveFlags flags;
@@ -344,6 +494,15 @@ int RunSolve(const std::vector<std::string>& args, std::ostream& out,
   v1::BatchResponse response;
   for (size_t i = 0; i < problems.size(); ++i) response.add_results();
   Progress progress(err, !flags.quiet);
+  if (!flags.server.empty()) {
+    const absl::Status status =
+        SolveRemote(flags, problems, row_errors, progress, &response, err);
+    if (!status.ok()) {
+      err << "tcpcal solve: " << status.message() << "\n";
+      return kExitUnavailable;
+    }
+    return Finish(flags, response, refused, out);
+  }
   BatchOptions batch;
   batch.threads = flags.threads;
   batch.progress = [&progress](int done, int total) {
@@ -355,12 +514,7 @@ int RunSolve(const std::vector<std::string>& args, std::ostream& out,
                               : InvalidInputResult(problems[i], row_errors[i]);
   });
 
-  out << (flags.json ? ToJson(response) : ToTable(response));
-  if (refused) return kExitRefused;
-  for (const v1::Result& r : response.results()) {
-    if (r.status() != v1::STATUS_OK) return kExitNotOk;
-  }
-  return kExitOk;
+  return Finish(flags, response, refused, out);
 }
 
 }  // namespace
@@ -374,6 +528,8 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out,
   const std::string& command = args[0];
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   if (command == "--help" || command == "-h" || command == "help") {
+    if (!rest.empty() && rest[0] == "tools")
+      return RunTools({"--help"}, out, err);
     out << (!rest.empty() && rest[0] == "solve" ? kSolveUsage : kUsage);
     return kExitOk;
   }
@@ -382,6 +538,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out,
     return kExitOk;
   }
   if (command == "solve") return RunSolve(rest, out, err);
+  if (command == "tools") return RunTools(rest, out, err);
   err << "tcpcal: unknown command '" << command << "'\n\n" << kUsage;
   return kExitRefused;
 }

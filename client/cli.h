@@ -9,9 +9,10 @@
 namespace tcpcal {
 
 // Exit codes of every command.
-inline constexpr int kExitOk = 0;       // every problem solved OK
-inline constexpr int kExitNotOk = 1;    // some problem is not OK
-inline constexpr int kExitRefused = 2;  // bad usage or unreadable input
+inline constexpr int kExitOk = 0;           // every problem solved OK
+inline constexpr int kExitNotOk = 1;        // some problem is not OK
+inline constexpr int kExitRefused = 2;      // bad usage or unreadable input
+inline constexpr int kExitUnavailable = 3;  // the server failed the call
 
 // Runs the CLI on args (without the program name). Results go to out,
 // diagnostics and progress to err. Returns the exit code.

@@ -27,11 +27,6 @@ std::string ToJson(const google::protobuf::Message& message) {
   return json;
 }
 
-std::string StatusName(v1::Status status) {
-  const std::string& name = v1::Status_Name(status);
-  return name.rfind("STATUS_", 0) == 0 ? name.substr(7) : name;
-}
-
 std::string ToTable(const v1::BatchResponse& response) {
   std::string out;
   size_t robot_width = 5, tool_width = 4;

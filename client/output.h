@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "proto/result_util.h"  // StatusName
 #include "tcpcal/v1/calibration.pb.h"
 
 namespace tcpcal {
@@ -15,9 +16,6 @@ std::string ToJson(const google::protobuf::Message& message);
 // A readable table: one line per problem, then each problem's message,
 // warnings and outliers where there is something to say.
 std::string ToTable(const v1::BatchResponse& response);
-
-// "OK", "UNDERDETERMINED", ... without the enum prefix.
-std::string StatusName(v1::Status status);
 
 }  // namespace tcpcal
 

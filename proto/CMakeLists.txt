@@ -7,18 +7,21 @@ set(TCPCAL_PROTOS
   tcpcal/v1/service.proto
 )
 
-add_library(tcpcal_proto ${TCPCAL_PROTOS})
+add_library(tcpcal_proto ${TCPCAL_PROTOS} result_util.cc)
 add_library(tcpcal::proto ALIAS tcpcal_proto)
 protobuf_generate(
   TARGET tcpcal_proto
   LANGUAGE cpp
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR}
+  OUT_VAR tcpcal_proto_sources
 )
-target_include_directories(tcpcal_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(tcpcal_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR}
+                                              ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_proto PUBLIC protobuf::libprotobuf)
 # Generated code is not ours to warn about.
-target_compile_options(tcpcal_proto PRIVATE -w)
+set_source_files_properties(${tcpcal_proto_sources} PROPERTIES
+                            COMPILE_OPTIONS -w)
 
 add_library(tcpcal_grpc tcpcal/v1/service.proto)
 add_library(tcpcal::grpc ALIAS tcpcal_grpc)

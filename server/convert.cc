@@ -268,18 +268,6 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
   return absl::OkStatus();
 }
 
-v1::Result InvalidInputResult(const v1::Problem& proto,
-                              const std::string& message) {
-  v1::Result result;
-  result.set_robot(proto.robot());
-  result.set_tool(proto.tool());
-  result.set_source(proto.source());
-  result.set_status(v1::STATUS_INVALID_INPUT);
-  result.set_message(message);
-  result.set_pose_count(proto.poses_size());
-  return result;
-}
-
 v1::Result ToProto(const v1::Problem& proto, const SolveResult& solved) {
   v1::Result result;
   result.set_robot(proto.robot());

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "proto/result_util.h"  // InvalidInputResult
 #include "solver/calibration.h"
 #include "tcpcal/v1/calibration.pb.h"
 
@@ -22,10 +23,6 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
 // The proto result of a solve: robot, tool and source echoed, every pose's
 // residual with its id.
 v1::Result ToProto(const v1::Problem& proto, const SolveResult& result);
-
-// A result with status INVALID_INPUT and the given message.
-v1::Result InvalidInputResult(const v1::Problem& proto,
-                              const std::string& message);
 
 // Validate, convert, solve, convert back. Never throws; an invalid problem
 // gives an INVALID_INPUT result. cancel (optional) aborts the refinement.

@@ -42,3 +42,10 @@ add_dependencies(cli_test tcpcal)
 tcpcal_add_test(drift_test SOURCES drift_test.cc LIBS tcpcal::store)
 tcpcal_add_test(store_test SOURCES store_test.cc
   LIBS tcpcal::store SQLite::SQLite3 Threads::Threads)
+
+# Client-side stubs of the standard gRPC protocols the tests speak.
+add_subdirectory(proto)
+
+# The gRPC service in process: a real server on 127.0.0.1, real SQLite.
+tcpcal_add_test(server_test SOURCES server_test.cc
+  LIBS tcpcal::service tcpcal::rpc_client tcpcal_test_health)

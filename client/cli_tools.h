@@ -1,0 +1,17 @@
+// `tcpcal tools ...`: the tool library of a tcpcal-server.
+#ifndef TCPCAL_CLIENT_CLI_TOOLS_H_
+#define TCPCAL_CLIENT_CLI_TOOLS_H_
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace tcpcal {
+
+// args without "tools". Exit codes as in cli.h; an unknown tool is 1.
+int RunTools(const std::vector<std::string>& args, std::ostream& out,
+             std::ostream& err);
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_CLIENT_CLI_TOOLS_H_

@@ -1,0 +1,327 @@
+#include "client/client.h"
+
+#include <grpcpp/grpcpp.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "proto/result_util.h"
+
+namespace tcpcal {
+namespace {
+
+using Clock = std::chrono::system_clock;
+
+absl::Status ToAbsl(const grpc::Status& status, const std::string& address,
+                    const char* method) {
+  if (status.ok()) return absl::OkStatus();
+  const auto code = static_cast<absl::StatusCode>(status.error_code());
+  std::string message = status.error_message();
+  // Say who could not be reached; the server's own messages speak for
+  // themselves.
+  if (code == absl::StatusCode::kUnavailable ||
+      code == absl::StatusCode::kDeadlineExceeded) {
+    message = absl::StrCat(method, " to tcpcal-server at ", address, ": ",
+                           message.empty() ? "no answer" : message);
+  }
+  return absl::Status(code, message);
+}
+
+}  // namespace
+
+absl::StatusOr<LogRequests> ReadLogRequests(const std::string& path) {
+  absl::StatusOr<ApproachLog> log = ReadApproachLog(path);
+  if (!log.ok()) return log.status();
+  LogRequests out;
+  for (LogProblem& problem : log->problems) {
+    v1::CalibrateRequest& request = out.requests.emplace_back();
+    *request.mutable_problem() = std::move(problem.problem);
+    out.row_errors.push_back(absl::StrJoin(problem.errors, "; "));
+  }
+  return out;
+}
+
+Client::Client(ClientOptions options) : options_(std::move(options)) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(options_.max_receive_bytes);
+  channel_ = grpc::CreateCustomChannel(
+      options_.address, grpc::InsecureChannelCredentials(), args);
+  calibration_ = v1::CalibrationService::NewStub(channel_);
+  echo_ = v1::EchoService::NewStub(channel_);
+}
+
+absl::Status Client::WaitForReady(std::chrono::milliseconds timeout) {
+  if (channel_->WaitForConnected(Clock::now() + timeout)) {
+    return absl::OkStatus();
+  }
+  return absl::UnavailableError(
+      absl::StrCat("cannot connect to tcpcal-server at ", options_.address,
+                   " within ", timeout.count(), " ms"));
+}
+
+template <typename Call>
+absl::Status Client::Run(const char* method, bool safe, Call call) {
+  std::chrono::milliseconds backoff = options_.initial_backoff;
+  thread_local std::minstd_rand jitter(std::random_device{}());
+  for (int attempt = 1;; ++attempt) {
+    grpc::ClientContext context;
+    context.set_deadline(Clock::now() + options_.timeout);
+    const grpc::Status status = call(&context);
+    if (status.error_code() != grpc::StatusCode::UNAVAILABLE || !safe ||
+        attempt >= options_.max_attempts) {
+      return ToAbsl(status, options_.address, method);
+    }
+    // Full jitter keeps many clients from retrying in step.
+    std::uniform_int_distribution<int64_t> wait(backoff.count() / 2,
+                                                backoff.count());
+    std::this_thread::sleep_for(std::chrono::milliseconds(wait(jitter)));
+    backoff = std::min(options_.max_backoff, 2 * backoff);
+  }
+}
+
+absl::StatusOr<v1::CalibrateResponse> Client::Calibrate(
+    const v1::CalibrateRequest& request) {
+  v1::CalibrateResponse response;
+  // A solve is safe to repeat; a save is not (it would add a record).
+  const absl::Status status =
+      Run("Calibrate", !request.save().save(), [&](grpc::ClientContext* c) {
+        return calibration_->Calibrate(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return response;
+}
+
+absl::StatusOr<v1::CalibrateResponse> Client::Calibrate(
+    const v1::Problem& problem) {
+  v1::CalibrateRequest request;
+  *request.mutable_problem() = problem;
+  return Calibrate(request);
+}
+
+absl::Status Client::CalibrateBatch(
+    const std::vector<v1::CalibrateRequest>& requests,
+    const ResultCallback& on_result, const StreamOptions& options) {
+  size_t next_index = 0;
+  const auto timeout =
+      options.timeout.count() > 0
+          ? options.timeout
+          : std::chrono::milliseconds(60000 + 10 * requests.size());
+  return Stream(
+      [&](v1::CalibrateRequest* request) {
+        if (next_index == requests.size()) return false;
+        *request = requests[next_index++];
+        return true;
+      },
+      on_result, options, timeout);
+}
+
+absl::Status Client::CalibrateStream(
+    const std::function<bool(v1::CalibrateRequest*)>& next,
+    const ResultCallback& on_result, const StreamOptions& options) {
+  return Stream(next, on_result, options, options.timeout);
+}
+
+absl::Status Client::Stream(
+    const std::function<bool(v1::CalibrateRequest*)>& next,
+    const ResultCallback& on_result, const StreamOptions& options,
+    std::chrono::milliseconds timeout) {
+  const int64_t window = std::max(1, options.max_in_flight);
+  const int chunk_size = std::max(1, options.chunk_size);
+  grpc::ClientContext context;
+  if (timeout.count() > 0) context.set_deadline(Clock::now() + timeout);
+  std::unique_ptr<
+      grpc::ClientReaderWriter<v1::BatchRequestChunk, v1::BatchResponseChunk>>
+      stream = calibration_->CalibrateBatch(&context);
+
+  std::mutex mu;
+  std::condition_variable room;
+  int64_t sent = 0;
+  int64_t answered = 0;
+  bool reading_over = false;
+  bool write_failed = false;
+
+  // The writer sends while fewer than window requests are unanswered.
+  std::thread writer([&] {
+    v1::BatchRequestChunk chunk;
+    bool more = true;
+    while (more) {
+      int64_t free = 0;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        room.wait(lock,
+                  [&] { return reading_over || sent - answered < window; });
+        if (reading_over) break;
+        free = window - (sent - answered);
+      }
+      const int count = static_cast<int>(std::min<int64_t>(chunk_size, free));
+      for (int i = 0; i < count; ++i) {
+        if (!next(chunk.add_requests())) {
+          chunk.mutable_requests()->RemoveLast();
+          more = false;
+          break;
+        }
+      }
+      if (chunk.requests_size() == 0) break;
+      const int n = chunk.requests_size();
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        sent += n;
+      }
+      if (!stream->Write(chunk)) {
+        std::lock_guard<std::mutex> lock(mu);
+        write_failed = true;
+        break;
+      }
+      chunk.Clear();
+    }
+    stream->WritesDone();
+  });
+
+  v1::BatchResponseChunk response;
+  while (stream->Read(&response)) {
+    for (v1::BatchResultItem& item : *response.mutable_items()) {
+      on_result(item.index(), std::move(*item.mutable_response()));
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      answered += response.items_size();
+    }
+    room.notify_one();
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    reading_over = true;
+  }
+  room.notify_one();
+  writer.join();
+  const grpc::Status status = stream->Finish();
+  if (!status.ok()) {
+    return ToAbsl(status, options_.address, "CalibrateBatch");
+  }
+  if (answered != sent || write_failed) {
+    return absl::InternalError(
+        absl::StrCat("CalibrateBatch: the server answered ", answered, " of ",
+                     sent, " requests and closed the stream"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::BatchResponse> Client::CalibrateFile(
+    const std::string& path, const v1::SaveRequest& save,
+    const StreamOptions& options) {
+  absl::StatusOr<LogRequests> log = ReadLogRequests(path);
+  if (!log.ok()) return log.status();
+  v1::BatchResponse response;
+  std::vector<v1::CalibrateRequest> requests;
+  std::vector<int> slot;  // request -> result position
+  for (size_t i = 0; i < log->requests.size(); ++i) {
+    v1::CalibrateRequest& request = log->requests[i];
+    v1::Result* result = response.add_results();
+    if (!log->row_errors[i].empty()) {
+      *result = InvalidInputResult(request.problem(), log->row_errors[i]);
+      continue;
+    }
+    *request.mutable_save() = save;
+    slot.push_back(static_cast<int>(i));
+    requests.push_back(std::move(request));
+  }
+  const absl::Status status = CalibrateBatch(
+      requests,
+      [&](int64_t index, v1::CalibrateResponse&& answer) {
+        if (index < 0 || index >= static_cast<int64_t>(slot.size())) return;
+        *response.mutable_results(slot[index]) =
+            std::move(*answer.mutable_result());
+      },
+      options);
+  if (!status.ok()) return status;
+  return response;
+}
+
+absl::StatusOr<v1::ToolRecord> Client::SaveTool(
+    const v1::SaveToolRequest& request) {
+  v1::SaveToolResponse response;
+  const absl::Status status =
+      Run("SaveTool", false, [&](grpc::ClientContext* c) {
+        return calibration_->SaveTool(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return std::move(*response.mutable_record());
+}
+
+absl::StatusOr<v1::ToolRecord> Client::GetTool(const std::string& robot,
+                                               const std::string& tool) {
+  v1::GetToolRequest request;
+  request.set_robot(robot);
+  request.set_tool(tool);
+  v1::ToolRecord response;
+  const absl::Status status = Run("GetTool", true, [&](grpc::ClientContext* c) {
+    return calibration_->GetTool(c, request, &response);
+  });
+  if (!status.ok()) return status;
+  return response;
+}
+
+absl::StatusOr<std::vector<v1::ToolRecord>> Client::ListTools(
+    const std::string& robot) {
+  v1::ListToolsRequest request;
+  request.set_robot(robot);
+  v1::ListToolsResponse response;
+  const absl::Status status =
+      Run("ListTools", true, [&](grpc::ClientContext* c) {
+        return calibration_->ListTools(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return std::vector<v1::ToolRecord>(
+      std::make_move_iterator(response.mutable_tools()->begin()),
+      std::make_move_iterator(response.mutable_tools()->end()));
+}
+
+absl::StatusOr<std::vector<v1::ToolRecord>> Client::ToolHistory(
+    const std::string& robot, const std::string& tool) {
+  v1::ToolHistoryRequest request;
+  request.set_robot(robot);
+  request.set_tool(tool);
+  v1::ToolHistoryResponse response;
+  const absl::Status status =
+      Run("ToolHistory", true, [&](grpc::ClientContext* c) {
+        return calibration_->ToolHistory(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return std::vector<v1::ToolRecord>(
+      std::make_move_iterator(response.mutable_records()->begin()),
+      std::make_move_iterator(response.mutable_records()->end()));
+}
+
+absl::StatusOr<v1::ToolRecord> Client::DeleteTool(const std::string& robot,
+                                                  const std::string& tool,
+                                                  const std::string& note) {
+  v1::DeleteToolRequest request;
+  request.set_robot(robot);
+  request.set_tool(tool);
+  request.set_note(note);
+  v1::ToolRecord response;
+  const absl::Status status =
+      Run("DeleteTool", false, [&](grpc::ClientContext* c) {
+        return calibration_->DeleteTool(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return response;
+}
+
+absl::StatusOr<v1::CalibrateRequest> Client::Echo(
+    const v1::CalibrateRequest& request) {
+  v1::CalibrateRequest response;
+  const absl::Status status = Run("Echo", true, [&](grpc::ClientContext* c) {
+    return echo_->Echo(c, request, &response);
+  });
+  if (!status.ok()) return status;
+  return response;
+}
+
+}  // namespace tcpcal

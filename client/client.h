@@ -1,0 +1,142 @@
+// tcpcal::Client, the thin C++ client of tcpcal-server. A cell program
+// calibrates a log in a few lines:
+//
+//   tcpcal::Client client({.address = "127.0.0.1:50051"});
+//   absl::StatusOr<tcpcal::v1::BatchResponse> results =
+//       client.CalibrateFile("approaches.csv");
+//   if (!results.ok()) { /* unreadable file, server unreachable, ... */ }
+//   for (const auto& r : results->results()) { /* r.status(), r.tcp() */ }
+//
+// Every call has a deadline; transport errors come back as a status, never
+// as an exception or a crash; UNAVAILABLE is retried with exponential
+// backoff for calls that are safe to repeat (solves without a save, reads).
+// A Client is safe to use from several threads at once.
+#ifndef TCPCAL_CLIENT_CLIENT_H_
+#define TCPCAL_CLIENT_CLIENT_H_
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "client/approach_log.h"
+#include "tcpcal/v1/service.grpc.pb.h"
+
+namespace tcpcal {
+
+struct ClientOptions {
+  // HOST:PORT of tcpcal-server.
+  std::string address = "127.0.0.1:50051";
+  // Deadline of each unary call (each attempt).
+  std::chrono::milliseconds timeout{30000};
+  // Attempts of a call that is safe to repeat, when the server is
+  // UNAVAILABLE; the wait doubles from initial_backoff up to max_backoff.
+  int max_attempts = 4;
+  std::chrono::milliseconds initial_backoff{100};
+  std::chrono::milliseconds max_backoff{2000};
+  // Largest response accepted (the residuals of a 100,000-pose problem are
+  // a few MiB).
+  int max_receive_bytes = 256 << 20;
+};
+
+struct StreamOptions {
+  // Requests sent but not yet answered; the client stops sending at this
+  // many, so memory is bounded on both sides.
+  int max_in_flight = 1024;
+  // Requests packed into one stream message.
+  int chunk_size = 16;
+  // Deadline of the whole stream; 0: 60 s plus 10 ms per request for the
+  // vector forms, none for the generator form.
+  std::chrono::milliseconds timeout{0};
+};
+
+// A log read into calibration requests, one per problem, in file order.
+struct LogRequests {
+  std::vector<v1::CalibrateRequest> requests;
+  // Parallel to requests: the problem's bad-row messages, joined by "; ".
+  // A problem with bad rows is not sent; it is answered INVALID_INPUT with
+  // this message, as the local solve does.
+  std::vector<std::string> row_errors;
+};
+
+// Reads an approach log (see approach_log.h) into requests. A file refused
+// as a whole gives its status.
+absl::StatusOr<LogRequests> ReadLogRequests(const std::string& path);
+
+class Client {
+ public:
+  explicit Client(ClientOptions options);
+
+  const ClientOptions& options() const { return options_; }
+
+  // Waits up to timeout for the channel to connect; UNAVAILABLE otherwise.
+  absl::Status WaitForReady(std::chrono::milliseconds timeout);
+
+  // One problem. An invalid problem is INVALID_ARGUMENT (the message names
+  // the field); an underdetermined one is OK with that status inside.
+  absl::StatusOr<v1::CalibrateResponse> Calibrate(
+      const v1::CalibrateRequest& request);
+  absl::StatusOr<v1::CalibrateResponse> Calibrate(const v1::Problem& problem);
+
+  // Streams requests through CalibrateBatch. on_result(index, response) is
+  // called on this thread for each answer as it arrives (not in request
+  // order). OK when every request was answered; otherwise the stream's
+  // error, after the answers that did arrive.
+  using ResultCallback =
+      std::function<void(int64_t index, v1::CalibrateResponse&& response)>;
+  absl::Status CalibrateBatch(const std::vector<v1::CalibrateRequest>& requests,
+                              const ResultCallback& on_result,
+                              const StreamOptions& options = {});
+  // The same for requests made on the fly: next(&request) fills the next
+  // one and returns false at the end. Called on a thread of the client's.
+  absl::Status CalibrateStream(
+      const std::function<bool(v1::CalibrateRequest*)>& next,
+      const ResultCallback& on_result, const StreamOptions& options = {});
+
+  // Every problem of a log file; results in file order. save applies to
+  // every request.
+  absl::StatusOr<v1::BatchResponse> CalibrateFile(
+      const std::string& path, const v1::SaveRequest& save = {},
+      const StreamOptions& options = {});
+
+  // The tool library. Unknown tools are NOT_FOUND.
+  absl::StatusOr<v1::ToolRecord> SaveTool(const v1::SaveToolRequest& request);
+  absl::StatusOr<v1::ToolRecord> GetTool(const std::string& robot,
+                                         const std::string& tool);
+  // Empty robot: the whole fleet.
+  absl::StatusOr<std::vector<v1::ToolRecord>> ListTools(
+      const std::string& robot = "");
+  // Oldest first, deletions included.
+  absl::StatusOr<std::vector<v1::ToolRecord>> ToolHistory(
+      const std::string& robot, const std::string& tool);
+  absl::StatusOr<v1::ToolRecord> DeleteTool(const std::string& robot,
+                                            const std::string& tool,
+                                            const std::string& note = "");
+
+  // EchoService (benchmarks): the request back, unchanged.
+  absl::StatusOr<v1::CalibrateRequest> Echo(
+      const v1::CalibrateRequest& request);
+
+ private:
+  // Runs call(context) with a fresh context and deadline, retrying
+  // UNAVAILABLE when safe is true.
+  template <typename Call>
+  absl::Status Run(const char* method, bool safe, Call call);
+  absl::Status Stream(const std::function<bool(v1::CalibrateRequest*)>& next,
+                      const ResultCallback& on_result,
+                      const StreamOptions& options,
+                      std::chrono::milliseconds timeout);
+
+  const ClientOptions options_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::CalibrationService::Stub> calibration_;
+  std::unique_ptr<v1::EchoService::Stub> echo_;
+};
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_CLIENT_CLIENT_H_

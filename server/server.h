@@ -1,0 +1,72 @@
+// tcpcal's gRPC server as an object: the store, the pools, the services, the
+// health and reflection services, and an orderly shutdown. tcpcal-server's
+// main and the integration tests both run it.
+#ifndef TCPCAL_SERVER_SERVER_H_
+#define TCPCAL_SERVER_SERVER_H_
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "server/service.h"
+
+namespace grpc {
+class Server;
+}
+
+namespace tcpcal {
+
+class SqliteStore;
+
+struct ServerConfig {
+  // HOST:PORT; port 0 picks a free one (see Server::port()).
+  std::string listen = "127.0.0.1:50051";
+  // The tool library's SQLite file; missing folders are created.
+  std::string db_path = "var/tcpcal.db";
+  // Solver threads; 0: one per hardware thread.
+  int threads = 0;
+  // Unary solves waiting for a solver thread before RESOURCE_EXHAUSTED;
+  // negative: 4 per solver thread.
+  int max_queued = -1;
+  // Largest request message; bigger ones are RESOURCE_EXHAUSTED.
+  int max_message_bytes = 16 << 20;
+  ServiceLimits limits;
+  // The EchoService, for measuring bare gRPC cost beside the real calls.
+  bool echo = true;
+};
+
+class Server {
+ public:
+  // Opens the store, then binds and starts serving. Fails with the reason
+  // (database unopenable, address in use, ...).
+  static absl::StatusOr<std::unique_ptr<Server>> Start(
+      const ServerConfig& config);
+  ~Server();
+
+  int port() const { return port_; }
+  // HOST:PORT actually bound.
+  const std::string& address() const { return address_; }
+
+  // Health turns NOT_SERVING, new calls are refused, calls in flight get
+  // until grace to finish and are then cancelled (their solves stop), the
+  // pools drain and the database is closed. Idempotent.
+  void Shutdown(std::chrono::milliseconds grace);
+
+ private:
+  Server() = default;
+
+  std::unique_ptr<SqliteStore> store_;
+  std::unique_ptr<WorkPool> solver_;
+  std::unique_ptr<WorkPool> library_;
+  std::unique_ptr<CalibrationServiceImpl> calibration_;
+  std::unique_ptr<EchoServiceImpl> echo_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  std::string address_;
+  bool shut_down_ = false;
+};
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_SERVER_SERVER_H_

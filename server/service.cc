@@ -1,0 +1,570 @@
+#include "server/service.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <utility>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "glog/logging.h"
+#include "server/convert.h"
+
+namespace tcpcal {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start)
+      .count();
+}
+
+std::string ToolName(const std::string& robot, const std::string& tool) {
+  return absl::StrCat(robot.empty() ? "-" : robot, "/",
+                      tool.empty() ? "-" : tool);
+}
+
+DriftLimitValues EffectiveLimit(const v1::DriftLimit& requested,
+                                const DriftLimitValues& defaults) {
+  DriftLimitValues limit = defaults;
+  if (requested.max_mm() > 0.0) limit.max_mm = requested.max_mm();
+  if (requested.max_sigmas() > 0.0) limit.max_sigmas = requested.max_sigmas();
+  return limit;
+}
+
+v1::ToolRecord RecordOf(const v1::CalibrateRequest& request,
+                        const v1::Result& result) {
+  v1::ToolRecord record;
+  record.set_robot(result.robot());
+  record.set_tool(result.tool());
+  record.set_kind(result.method() == v1::METHOD_DIRECT_CAD
+                      ? v1::RECORD_KIND_CAD
+                      : v1::RECORD_KIND_CALIBRATION);
+  *record.mutable_tcp() = result.tcp();
+  *record.mutable_tcp_covariance() = result.tcp_covariance();
+  record.set_method(result.method());
+  record.set_pose_count(result.pose_count());
+  record.set_inlier_count(result.inlier_count());
+  record.set_rms_residual_mm(result.rms_residual_mm());
+  record.set_mean_residual_mm(result.mean_residual_mm());
+  record.set_max_residual_mm(result.max_residual_mm());
+  record.set_max_orientation_spread_deg(result.max_orientation_spread_deg());
+  record.set_note(request.save().note());
+  record.set_request_id(request.request_id());
+  record.set_source(result.source());
+  return record;
+}
+
+std::string DriftText(const v1::Drift& drift) {
+  if (!drift.has_previous()) return "first record";
+  return absl::StrFormat("drift %.3f mm (%.1f sigma)%s", drift.distance_mm(),
+                         drift.sigmas(),
+                         drift.exceeds_limit() ? " OVER LIMIT" : "");
+}
+
+// Calibrate: admission, then the solve on the solver pool.
+class CalibrateReactor final : public grpc::ServerUnaryReactor {
+ public:
+  CalibrateReactor(CalibrationServiceImpl* service,
+                   const v1::CalibrateRequest* request,
+                   v1::CalibrateResponse* response)
+      : service_(service), request_(request), response_(response) {}
+
+  void Start() {
+    const int poses = request_->problem().poses_size();
+    const int limit = service_->limits().max_poses_per_problem;
+    if (poses > limit) {
+      Done(grpc::Status(
+          grpc::StatusCode::RESOURCE_EXHAUSTED,
+          absl::StrCat("problem.poses: ", poses,
+                       " poses, over the server's limit of ", limit)));
+      return;
+    }
+    if (!service_->solver()->TrySubmit([this] { Run(); })) {
+      Done(grpc::Status(
+          grpc::StatusCode::RESOURCE_EXHAUSTED,
+          absl::StrCat("solver pool full (", service_->solver()->threads(),
+                       " running, ", service_->solver()->max_queued(),
+                       " queued); retry later")));
+    }
+  }
+
+  void OnCancel() override { cancelled_.store(true); }
+  void OnDone() override { delete this; }
+
+ private:
+  void Run() {
+    if (cancelled_.load()) {
+      Done(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled before solve"));
+      return;
+    }
+    *response_ = service_->Handle(*request_, &cancelled_);
+    const v1::Result& result = response_->result();
+    if (cancelled_.load()) {
+      Done(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled during solve"));
+    } else if (result.status() == v1::STATUS_INVALID_INPUT) {
+      Done(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, result.message()));
+    } else {
+      Done(grpc::Status::OK);
+    }
+  }
+
+  void Done(const grpc::Status& status) {
+    const v1::Problem& problem = request_->problem();
+    std::string outcome = status.ok()
+                              ? StatusName(response_->result().status())
+                              : absl::StrCat("error ", status.error_code(), " ",
+                                             status.error_message());
+    if (status.ok() && response_->has_save()) {
+      const v1::SaveOutcome& save = response_->save();
+      absl::StrAppend(
+          &outcome,
+          save.saved()
+              ? absl::StrCat(", saved revision ", save.record().revision(),
+                             ", ", DriftText(save.record().drift()))
+              : absl::StrCat(", ", save.reason()));
+    }
+    LOG(INFO) << absl::StrFormat("Calibrate %s poses=%d: %s (%.2f ms)",
+                                 ToolName(problem.robot(), problem.tool()),
+                                 problem.poses_size(), outcome,
+                                 MillisecondsSince(start_));
+    Finish(status);
+  }
+
+  CalibrationServiceImpl* const service_;
+  const v1::CalibrateRequest* const request_;
+  v1::CalibrateResponse* const response_;
+  const Clock::time_point start_ = Clock::now();
+  std::atomic<bool> cancelled_{false};
+};
+
+// CalibrateBatch. The stream is read ahead only while fewer than the window
+// of problems are unanswered; read problems are solved in slices on the
+// solver pool (behind any unary call) and their results are written as soon
+// as they are ready, those that finish while a write is in progress going
+// together in the next message.
+class BatchReactor final
+    : public grpc::ServerBidiReactor<v1::BatchRequestChunk,
+                                     v1::BatchResponseChunk> {
+ public:
+  // Problems per pool task: big enough to amortise the hand-off, small
+  // enough that both workers get work from a small chunk.
+  static constexpr int kSlice = 8;
+
+  explicit BatchReactor(CalibrationServiceImpl* service) : service_(service) {
+    StartRead(&in_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {
+      Act(Update([this] { reads_done_ = true; }));
+      return;
+    }
+    const int count = in_.requests_size();
+    const int max_chunk = service_->limits().max_problems_per_chunk;
+    if (count > max_chunk) {
+      Act(Update([&] {
+        error_ = grpc::Status(
+            grpc::StatusCode::RESOURCE_EXHAUSTED,
+            absl::StrCat("a CalibrateBatch message holds ", count,
+                         " requests, over the server's limit of ", max_chunk));
+        reads_done_ = true;
+      }));
+      return;
+    }
+    auto chunk = std::make_shared<v1::BatchRequestChunk>();
+    chunk->Swap(&in_);
+    int64_t first = 0;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      first = next_index_;
+      next_index_ += count;
+      unanswered_ += count;
+      tasks_ += (count + kSlice - 1) / kSlice;
+    }
+    for (int begin = 0; begin < count; begin += kSlice) {
+      const int end = std::min(count, begin + kSlice);
+      const bool queued =
+          service_->solver()->SubmitBulk([this, chunk, first, begin, end] {
+            Solve(*chunk, first, begin, end);
+          });
+      if (!queued) {
+        Act(Update([&] {
+          --tasks_;
+          unanswered_ -= end - begin;
+          error_ = grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                                "server shutting down");
+          cancelled_.store(true);
+        }));
+      }
+    }
+    Act(Update([this] { read_paused_ = true; }));
+  }
+
+  void OnWriteDone(bool ok) override {
+    Act(Update([&] {
+      writing_ = false;
+      unanswered_ -= out_.items_size();
+      answered_ += out_.items_size();
+      out_.Clear();
+      if (!ok) cancelled_.store(true);
+    }));
+  }
+
+  void OnCancel() override {
+    Act(Update([this] { cancelled_.store(true); }));
+  }
+
+  void OnDone() override {
+    std::string statuses;
+    for (size_t s = 0; s < counts_.size(); ++s) {
+      if (counts_[s] == 0) continue;
+      absl::StrAppend(
+          &statuses, " ",
+          absl::AsciiStrToLower(StatusName(static_cast<v1::Status>(s))), "=",
+          counts_[s]);
+    }
+    const double ms = MillisecondsSince(start_);
+    LOG(INFO) << absl::StrFormat(
+        "CalibrateBatch problems=%d answered=%d%s: %s (%.1f ms, %.0f/s)",
+        next_index_, answered_, statuses,
+        final_status_.ok() ? std::string("OK")
+                           : absl::StrCat("error ", final_status_.error_code(),
+                                          " ", final_status_.error_message()),
+        ms, ms > 0.0 ? answered_ / ms * 1e3 : 0.0);
+    service_->active_streams().fetch_sub(1);
+    delete this;
+  }
+
+ private:
+  // What to do once the lock is released: gRPC calls are never made while
+  // holding mu_.
+  struct Actions {
+    bool read = false;
+    bool write = false;
+    bool finish = false;
+  };
+
+  // Runs change under the lock, then decides what the state calls for.
+  template <typename Change>
+  Actions Update(Change change) {
+    std::lock_guard<std::mutex> lock(mu_);
+    change();
+    Actions actions;
+    if (finished_) return actions;
+    const bool cancelled = cancelled_.load();
+    if (read_paused_ && (cancelled || unanswered_ < Window())) {
+      read_paused_ = false;
+      if (cancelled) {
+        reads_done_ = true;
+      } else {
+        actions.read = true;
+      }
+    }
+    if (!writing_ && !cancelled && pending_.items_size() > 0) {
+      writing_ = true;
+      out_.Swap(&pending_);
+      actions.write = true;
+    }
+    if (reads_done_ && tasks_ == 0 && !writing_ &&
+        (cancelled || pending_.items_size() == 0)) {
+      finished_ = true;
+      if (!error_.ok()) {
+        final_status_ = error_;
+      } else if (cancelled) {
+        final_status_ = grpc::Status(grpc::StatusCode::CANCELLED, "cancelled");
+      }
+      actions.finish = true;
+    }
+    return actions;
+  }
+
+  void Act(const Actions& actions) {
+    if (actions.write) StartWrite(&out_);
+    if (actions.read) StartRead(&in_);
+    if (actions.finish) Finish(final_status_);
+  }
+
+  int Window() const { return service_->limits().batch_window; }
+
+  void Solve(const v1::BatchRequestChunk& chunk, int64_t first, int begin,
+             int end) {
+    for (int i = begin; i < end; ++i) {
+      if (cancelled_.load()) {
+        std::lock_guard<std::mutex> lock(mu_);
+        unanswered_ -= end - i;
+        break;
+      }
+      v1::CalibrateResponse response =
+          service_->Handle(chunk.requests(i), &cancelled_);
+      Act(Update([&] {
+        ++counts_[std::clamp<int>(response.result().status(), 0,
+                                  counts_.size() - 1)];
+        v1::BatchResultItem* item = pending_.add_items();
+        item->set_index(first + i);
+        *item->mutable_response() = std::move(response);
+      }));
+    }
+    Act(Update([this] { --tasks_; }));
+  }
+
+  CalibrationServiceImpl* const service_;
+  const Clock::time_point start_ = Clock::now();
+  std::atomic<bool> cancelled_{false};
+
+  std::mutex mu_;
+  v1::BatchRequestChunk in_;        // the read in progress
+  v1::BatchResponseChunk out_;      // the write in progress
+  v1::BatchResponseChunk pending_;  // results waiting for the next write
+  bool read_paused_ = false;        // a read is due once the window allows
+  bool reads_done_ = false;         // no more reads: end of stream or error
+  bool writing_ = false;
+  bool finished_ = false;
+  int tasks_ = 0;       // pool tasks still to run
+  int unanswered_ = 0;  // read, result not yet written
+  int next_index_ = 0;
+  int answered_ = 0;
+  std::array<int, v1::Status_ARRAYSIZE> counts_{};
+  grpc::Status error_;
+  grpc::Status final_status_;
+};
+
+// A stream refused before it starts.
+class RefusedStream final
+    : public grpc::ServerBidiReactor<v1::BatchRequestChunk,
+                                     v1::BatchResponseChunk> {
+ public:
+  explicit RefusedStream(const grpc::Status& status) { Finish(status); }
+  void OnDone() override { delete this; }
+};
+
+class EchoBatchReactor final
+    : public grpc::ServerBidiReactor<v1::BatchRequestChunk,
+                                     v1::BatchRequestChunk> {
+ public:
+  EchoBatchReactor() { StartRead(&chunk_); }
+  void OnReadDone(bool ok) override {
+    if (ok) {
+      StartWrite(&chunk_);
+    } else {
+      Finish(grpc::Status::OK);
+    }
+  }
+  void OnWriteDone(bool ok) override {
+    if (ok) {
+      StartRead(&chunk_);
+    } else {
+      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "write failed"));
+    }
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  v1::BatchRequestChunk chunk_;
+};
+
+}  // namespace
+
+grpc::Status ToGrpcStatus(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()),
+                      std::string(status.message()));
+}
+
+CalibrationServiceImpl::CalibrationServiceImpl(WorkPool* solver,
+                                               WorkPool* library,
+                                               ToolStore* tools,
+                                               const ServiceLimits& limits)
+    : solver_(solver), library_(library), tools_(tools), limits_(limits) {}
+
+v1::CalibrateResponse CalibrationServiceImpl::Handle(
+    const v1::CalibrateRequest& request, const std::atomic<bool>* cancel) {
+  v1::CalibrateResponse response;
+  response.set_request_id(request.request_id());
+  const v1::Problem& problem = request.problem();
+  if (problem.poses_size() > limits_.max_poses_per_problem) {
+    *response.mutable_result() = InvalidInputResult(
+        problem, absl::StrCat("poses: ", problem.poses_size(),
+                              " poses, over the server's limit of ",
+                              limits_.max_poses_per_problem));
+  } else {
+    *response.mutable_result() = SolveProblem(problem, cancel);
+  }
+  if (!request.save().save()) return response;
+
+  const v1::Result& result = response.result();
+  const v1::SaveRequest& save = request.save();
+  v1::SaveOutcome* outcome = response.mutable_save();
+  if (result.status() != v1::STATUS_OK) {
+    outcome->set_reason(
+        absl::StrCat("not saved: status ", StatusName(result.status())));
+  } else if (result.robot().empty() || result.tool().empty()) {
+    outcome->set_reason("not saved: the problem names no robot or no tool");
+  } else if (save.max_rms_mm() > 0.0 &&
+             !(result.rms_residual_mm() <= save.max_rms_mm())) {
+    outcome->set_reason(absl::StrFormat(
+        "not saved: RMS residual %.4g mm over the limit %.4g mm",
+        result.rms_residual_mm(), save.max_rms_mm()));
+  } else if (save.max_residual_mm() > 0.0 &&
+             !(result.max_residual_mm() <= save.max_residual_mm())) {
+    outcome->set_reason(absl::StrFormat(
+        "not saved: largest residual %.4g mm over the limit %.4g mm",
+        result.max_residual_mm(), save.max_residual_mm()));
+  } else {
+    absl::StatusOr<v1::ToolRecord> saved =
+        tools_->Save(RecordOf(request, result),
+                     EffectiveLimit(save.drift_limit(), limits_.drift_limit));
+    if (saved.ok()) {
+      outcome->set_saved(true);
+      *outcome->mutable_record() = *std::move(saved);
+    } else {
+      outcome->set_reason(
+          absl::StrCat("not saved: tool library: ", saved.status().message()));
+    }
+  }
+  return response;
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::Calibrate(
+    grpc::CallbackServerContext* /*context*/,
+    const v1::CalibrateRequest* request, v1::CalibrateResponse* response) {
+  auto* reactor = new CalibrateReactor(this, request, response);
+  reactor->Start();
+  return reactor;
+}
+
+grpc::ServerBidiReactor<v1::BatchRequestChunk, v1::BatchResponseChunk>*
+CalibrationServiceImpl::CalibrateBatch(grpc::CallbackServerContext* context) {
+  const int streams = active_streams_.fetch_add(1) + 1;
+  if (streams > limits_.max_streams) {
+    active_streams_.fetch_sub(1);
+    LOG(INFO) << "CalibrateBatch from " << context->peer() << ": refused, over "
+              << limits_.max_streams << " streams";
+    return new RefusedStream(grpc::Status(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        absl::StrCat("the server already serves ", limits_.max_streams,
+                     " CalibrateBatch streams; retry later")));
+  }
+  return new BatchReactor(this);
+}
+
+template <typename Fn>
+grpc::ServerUnaryReactor* CalibrationServiceImpl::OnLibrary(
+    grpc::CallbackServerContext* context, const char* method, Fn fn) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  const Clock::time_point start = Clock::now();
+  const bool queued = library_->TrySubmit([reactor, method, start, fn] {
+    std::string what;
+    const grpc::Status status = fn(&what);
+    LOG(INFO) << absl::StrFormat(
+        "%s %s: %s (%.2f ms)", method, what,
+        status.ok() ? std::string("OK")
+                    : absl::StrCat("error ", status.error_code(), " ",
+                                   status.error_message()),
+        MillisecondsSince(start));
+    reactor->Finish(status);
+  });
+  if (!queued) {
+    reactor->Finish(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                                 "tool library busy; retry later"));
+  }
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::SaveTool(
+    grpc::CallbackServerContext* context, const v1::SaveToolRequest* request,
+    v1::SaveToolResponse* response) {
+  return OnLibrary(context, "SaveTool", [=](std::string* what) {
+    const v1::ToolRecord& record = request->record();
+    *what = ToolName(record.robot(), record.tool());
+    absl::StatusOr<v1::ToolRecord> saved = tools_->Save(
+        record, EffectiveLimit(request->drift_limit(), limits_.drift_limit));
+    if (!saved.ok()) return ToGrpcStatus(saved.status());
+    absl::StrAppend(what, " revision ", saved->revision(), ", ",
+                    DriftText(saved->drift()));
+    *response->mutable_record() = *std::move(saved);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::GetTool(
+    grpc::CallbackServerContext* context, const v1::GetToolRequest* request,
+    v1::ToolRecord* response) {
+  return OnLibrary(context, "GetTool", [=](std::string* what) {
+    *what = ToolName(request->robot(), request->tool());
+    absl::StatusOr<v1::ToolRecord> record =
+        tools_->Get(request->robot(), request->tool());
+    if (!record.ok()) return ToGrpcStatus(record.status());
+    *response = *std::move(record);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::ListTools(
+    grpc::CallbackServerContext* context, const v1::ListToolsRequest* request,
+    v1::ListToolsResponse* response) {
+  return OnLibrary(context, "ListTools", [=](std::string* what) {
+    absl::StatusOr<std::vector<v1::ToolRecord>> tools =
+        tools_->List(request->robot());
+    if (!tools.ok()) return ToGrpcStatus(tools.status());
+    *what = absl::StrCat(request->robot().empty() ? "fleet" : request->robot(),
+                         " (", tools->size(), " tools)");
+    for (v1::ToolRecord& record : *tools) {
+      *response->add_tools() = std::move(record);
+    }
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::ToolHistory(
+    grpc::CallbackServerContext* context, const v1::ToolHistoryRequest* request,
+    v1::ToolHistoryResponse* response) {
+  return OnLibrary(context, "ToolHistory", [=](std::string* what) {
+    *what = ToolName(request->robot(), request->tool());
+    absl::StatusOr<std::vector<v1::ToolRecord>> records =
+        tools_->History(request->robot(), request->tool());
+    if (!records.ok()) return ToGrpcStatus(records.status());
+    absl::StrAppend(what, " (", records->size(), " records)");
+    for (v1::ToolRecord& record : *records) {
+      *response->add_records() = std::move(record);
+    }
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteTool(
+    grpc::CallbackServerContext* context, const v1::DeleteToolRequest* request,
+    v1::ToolRecord* response) {
+  return OnLibrary(context, "DeleteTool", [=](std::string* what) {
+    *what = ToolName(request->robot(), request->tool());
+    absl::StatusOr<v1::ToolRecord> record =
+        tools_->Delete(request->robot(), request->tool(), request->note(),
+                       request->request_id());
+    if (!record.ok()) return ToGrpcStatus(record.status());
+    absl::StrAppend(what, " revision ", record->revision());
+    *response = *std::move(record);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* EchoServiceImpl::Echo(
+    grpc::CallbackServerContext* context, const v1::CalibrateRequest* request,
+    v1::CalibrateRequest* response) {
+  *response = *request;
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  reactor->Finish(grpc::Status::OK);
+  return reactor;
+}
+
+grpc::ServerBidiReactor<v1::BatchRequestChunk, v1::BatchRequestChunk>*
+EchoServiceImpl::EchoBatch(grpc::CallbackServerContext* /*context*/) {
+  return new EchoBatchReactor();
+}
+
+}  // namespace tcpcal

@@ -1,0 +1,98 @@
+// The gRPC services: calibration (unary and streamed), the tool library, and
+// a bare echo for measuring gRPC's own cost.
+#ifndef TCPCAL_SERVER_SERVICE_H_
+#define TCPCAL_SERVER_SERVICE_H_
+
+#include <atomic>
+#include <cstdint>
+
+#include "server/store.h"
+#include "server/work_pool.h"
+#include "tcpcal/v1/service.grpc.pb.h"
+
+namespace tcpcal {
+
+struct ServiceLimits {
+  // Poses in one problem; a bigger problem is refused (RESOURCE_EXHAUSTED
+  // for Calibrate, an INVALID_INPUT result inside a batch).
+  int max_poses_per_problem = 100000;
+  // Requests in one CalibrateBatch message.
+  int max_problems_per_chunk = 10000;
+  // Problems of one stream read but not yet answered; the server stops
+  // reading the stream while this many are in flight, so a stream's memory
+  // is bounded however long it is.
+  int batch_window = 1024;
+  // Concurrent CalibrateBatch streams; more are RESOURCE_EXHAUSTED.
+  int max_streams = 64;
+  // Drift limits for saves that give none.
+  DriftLimitValues drift_limit;
+};
+
+class CalibrationServiceImpl final
+    : public v1::CalibrationService::CallbackService {
+ public:
+  // solver runs the solves; library the tool-library calls. Neither is
+  // owned; both must outlive the service's last call.
+  CalibrationServiceImpl(WorkPool* solver, WorkPool* library, ToolStore* tools,
+                         const ServiceLimits& limits);
+
+  grpc::ServerUnaryReactor* Calibrate(grpc::CallbackServerContext* context,
+                                      const v1::CalibrateRequest* request,
+                                      v1::CalibrateResponse* response) override;
+  grpc::ServerBidiReactor<v1::BatchRequestChunk, v1::BatchResponseChunk>*
+  CalibrateBatch(grpc::CallbackServerContext* context) override;
+
+  grpc::ServerUnaryReactor* SaveTool(grpc::CallbackServerContext* context,
+                                     const v1::SaveToolRequest* request,
+                                     v1::SaveToolResponse* response) override;
+  grpc::ServerUnaryReactor* GetTool(grpc::CallbackServerContext* context,
+                                    const v1::GetToolRequest* request,
+                                    v1::ToolRecord* response) override;
+  grpc::ServerUnaryReactor* ListTools(grpc::CallbackServerContext* context,
+                                      const v1::ListToolsRequest* request,
+                                      v1::ListToolsResponse* response) override;
+  grpc::ServerUnaryReactor* ToolHistory(
+      grpc::CallbackServerContext* context,
+      const v1::ToolHistoryRequest* request,
+      v1::ToolHistoryResponse* response) override;
+  grpc::ServerUnaryReactor* DeleteTool(grpc::CallbackServerContext* context,
+                                       const v1::DeleteToolRequest* request,
+                                       v1::ToolRecord* response) override;
+
+  // Solves one request and, when asked and accepted, saves it. Runs on a
+  // solver thread. Public for the batch reactor.
+  v1::CalibrateResponse Handle(const v1::CalibrateRequest& request,
+                               const std::atomic<bool>* cancel);
+
+  const ServiceLimits& limits() const { return limits_; }
+  WorkPool* solver() { return solver_; }
+  std::atomic<int>& active_streams() { return active_streams_; }
+
+ private:
+  // Runs fn(reactor) on the library pool; RESOURCE_EXHAUSTED when full.
+  template <typename Fn>
+  grpc::ServerUnaryReactor* OnLibrary(grpc::CallbackServerContext* context,
+                                      const char* method, Fn fn);
+
+  WorkPool* const solver_;
+  WorkPool* const library_;
+  ToolStore* const tools_;
+  const ServiceLimits limits_;
+  std::atomic<int> active_streams_{0};
+};
+
+class EchoServiceImpl final : public v1::EchoService::CallbackService {
+ public:
+  grpc::ServerUnaryReactor* Echo(grpc::CallbackServerContext* context,
+                                 const v1::CalibrateRequest* request,
+                                 v1::CalibrateRequest* response) override;
+  grpc::ServerBidiReactor<v1::BatchRequestChunk, v1::BatchRequestChunk>*
+  EchoBatch(grpc::CallbackServerContext* context) override;
+};
+
+// absl and gRPC share their code numbers.
+grpc::Status ToGrpcStatus(const absl::Status& status);
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_SERVER_SERVICE_H_

@@ -1,0 +1,123 @@
+// tcpcal-server: the calibration service and tool library over gRPC.
+#include <pthread.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "gflags/gflags.h"
+#include "glog/logging.h"
+#include "server/server.h"
+
+DEFINE_string(listen, "127.0.0.1:50051",
+              "HOST:PORT to serve on; port 0 picks a free port (printed on "
+              "stdout). Use 0.0.0.0:PORT to serve other machines");
+DEFINE_string(db, "var/tcpcal.db",
+              "SQLite file of the tool library (created, with its folder, "
+              "when missing)");
+DEFINE_int32(threads, 0, "solver threads; 0: one per core");
+DEFINE_int32(max_queued, -1,
+             "Calibrate calls waiting for a solver thread before new ones "
+             "get RESOURCE_EXHAUSTED; -1: 4 per solver thread");
+DEFINE_int32(max_poses, 100000, "poses per problem");
+DEFINE_int32(max_batch_problems, 10000,
+             "requests per CalibrateBatch message (a stream may carry any "
+             "number of messages)");
+DEFINE_int32(max_message_mb, 16, "largest request message, MiB");
+DEFINE_int32(batch_window, 1024,
+             "problems of one CalibrateBatch stream read but not yet "
+             "answered; bounds a stream's memory");
+DEFINE_int32(max_streams, 64, "concurrent CalibrateBatch streams");
+DEFINE_double(drift_max_mm, 1.0,
+              "flag a save whose TCP moved more than this from the tool's "
+              "previous calibration (mm; 0: off)");
+DEFINE_double(drift_max_sigmas, 5.0,
+              "flag a save whose drift exceeds this many standard deviations "
+              "of the combined uncertainty (0: off)");
+DEFINE_int32(shutdown_grace_ms, 5000,
+             "on SIGINT/SIGTERM, how long calls in flight may finish before "
+             "they are cancelled");
+DEFINE_bool(echo, true,
+            "serve tcpcal.v1.EchoService (bare gRPC cost, for benchmarks)");
+
+namespace {
+
+bool Positive(const char* flag, int value) {
+  if (value > 0) return true;
+  std::cerr << "tcpcal-server: --" << flag << " must be > 0, got " << value
+            << "\n";
+  return false;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "tcpcal-server [flags]: TCP calibration and the tool library over "
+      "gRPC\n(tcpcal.v1.CalibrationService; health and reflection on). "
+      "SIGINT/SIGTERM shut down gracefully.");
+  gflags::SetVersionString("0.1.0");
+  // Logs go to stderr unless --log_dir is given.
+  FLAGS_logtostderr = true;
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  if (!FLAGS_log_dir.empty()) FLAGS_logtostderr = false;
+  google::InitGoogleLogging(argv[0]);
+  if (argc > 1) {
+    std::cerr << "tcpcal-server: unexpected argument '" << argv[1]
+              << "' (flags are --name=value; see --help)\n";
+    return 2;
+  }
+  if (!Positive("max_poses", FLAGS_max_poses) ||
+      !Positive("max_batch_problems", FLAGS_max_batch_problems) ||
+      !Positive("max_message_mb", FLAGS_max_message_mb) ||
+      !Positive("batch_window", FLAGS_batch_window) ||
+      !Positive("max_streams", FLAGS_max_streams) ||
+      FLAGS_max_message_mb > 2047 || FLAGS_threads < 0) {
+    if (FLAGS_max_message_mb > 2047 || FLAGS_threads < 0) {
+      std::cerr << "tcpcal-server: --max_message_mb must be < 2048 and "
+                   "--threads >= 0\n";
+    }
+    return 2;
+  }
+
+  // Signals are taken by this thread alone (sigwait below): block them
+  // before any other thread exists so that every thread inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  tcpcal::ServerConfig config;
+  config.listen = FLAGS_listen;
+  config.db_path = FLAGS_db;
+  config.threads = FLAGS_threads;
+  config.max_queued = FLAGS_max_queued;
+  config.max_message_bytes = FLAGS_max_message_mb << 20;
+  config.limits.max_poses_per_problem = FLAGS_max_poses;
+  config.limits.max_problems_per_chunk = FLAGS_max_batch_problems;
+  config.limits.batch_window = FLAGS_batch_window;
+  config.limits.max_streams = FLAGS_max_streams;
+  config.limits.drift_limit.max_mm = FLAGS_drift_max_mm;
+  config.limits.drift_limit.max_sigmas = FLAGS_drift_max_sigmas;
+  config.echo = FLAGS_echo;
+
+  absl::StatusOr<std::unique_ptr<tcpcal::Server>> server =
+      tcpcal::Server::Start(config);
+  if (!server.ok()) {
+    std::cerr << "tcpcal-server: " << server.status().message() << "\n";
+    return 1;
+  }
+  // The one line on stdout: scripts and tests read the bound address here.
+  std::printf("tcpcal-server listening on %s\n", (*server)->address().c_str());
+  std::fflush(stdout);
+
+  int signal_number = 0;
+  sigwait(&signals, &signal_number);
+  LOG(INFO) << "received " << (signal_number == SIGINT ? "SIGINT" : "SIGTERM");
+  (*server)->Shutdown(std::chrono::milliseconds(FLAGS_shutdown_grace_ms));
+  server->reset();
+  google::ShutdownGoogleLogging();
+  return 0;
+}

@@ -1,0 +1,61 @@
+// The server's own bounded pool for CPU-bound work (solves, saves), so that
+// gRPC's threads never block on a solve and overload is refused at once.
+#ifndef TCPCAL_SERVER_WORK_POOL_H_
+#define TCPCAL_SERVER_WORK_POOL_H_
+
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace tcpcal {
+
+class WorkPool {
+ public:
+  using Task = std::function<void()>;
+
+  // threads workers (>= 1). At most max_queued interactive tasks wait for a
+  // worker beyond those running; TrySubmit refuses the next one.
+  WorkPool(std::string name, int threads, int max_queued);
+  // Runs every task already submitted, then joins the workers.
+  ~WorkPool();
+
+  WorkPool(const WorkPool&) = delete;
+  WorkPool& operator=(const WorkPool&) = delete;
+
+  // An interactive task (a unary call): runs before any bulk task. Returns
+  // false, without queueing, when every worker is busy and max_queued tasks
+  // already wait, or after Stop().
+  bool TrySubmit(Task task);
+
+  // A bulk task (a slice of a batch stream). Always queued: callers bound
+  // their own number in flight (each stream has a window). Returns false
+  // after Stop().
+  bool SubmitBulk(Task task);
+
+  // Refuses new tasks from now on; queued ones still run.
+  void Stop();
+
+  int threads() const { return static_cast<int>(workers_.size()); }
+  int max_queued() const { return max_queued_; }
+
+ private:
+  void Work();
+
+  const std::string name_;
+  const int max_queued_;
+  std::mutex mu_;
+  std::condition_variable ready_;
+  std::deque<Task> interactive_;
+  std::deque<Task> bulk_;
+  int idle_ = 0;
+  bool stopping_ = false;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace tcpcal
+
+#endif  // TCPCAL_SERVER_WORK_POOL_H_
