@@ -370,32 +370,52 @@ int Finish(const SolveFlags& flags, const v1::BatchResponse& response,
   return kExitOk;
 }
 
-// One line on stderr per save asked for: its revision and drift, or why it
-// was not saved. A drift over the limit is always reported.
-void ReportSave(const v1::Result& result, const v1::SaveOutcome& save,
-                bool quiet, std::ostream& err) {
-  const std::string who = absl::StrCat(result.robot(), "/", result.tool());
-  if (!save.saved()) {
-    if (!quiet) err << "tcpcal: " << who << ": " << save.reason() << "\n";
-    return;
+// The saves of a run on stderr, in problem order: every drift over the
+// limit (always, even with --quiet); for up to kSaveLines saves one line
+// each with the revision and drift or why it was not saved; for more, a
+// count and the ones not saved.
+constexpr int kSaveLines = 10;
+
+void ReportSaves(const v1::BatchResponse& response,
+                 const std::vector<std::optional<v1::SaveOutcome>>& saves,
+                 bool quiet, std::ostream& err) {
+  int asked = 0, saved = 0;
+  for (const auto& save : saves) {
+    asked += save.has_value();
+    saved += save.has_value() && save->saved();
   }
-  const v1::ToolRecord& record = save.record();
-  const v1::Drift& drift = record.drift();
-  if (drift.exceeds_limit()) {
-    err << absl::StrFormat(
-        "tcpcal: warning: %s moved %.3f mm (%.1f sigma) since revision %d, "
-        "over the drift limit (%.3g mm, %.3g sigma): a bent or crashed tool?\n",
-        who, drift.distance_mm(), drift.sigmas(), drift.previous_revision(),
-        drift.limit_mm(), drift.limit_sigmas());
+  const bool each = asked <= kSaveLines;
+  for (size_t i = 0; i < saves.size(); ++i) {
+    if (!saves[i]) continue;
+    const v1::SaveOutcome& save = *saves[i];
+    const v1::Result& result = response.results(i);
+    const std::string who = absl::StrCat(result.robot(), "/", result.tool());
+    const v1::Drift& drift = save.record().drift();
+    if (save.saved() && drift.exceeds_limit()) {
+      err << absl::StrFormat(
+          "tcpcal: warning: %s moved %.3f mm (%.1f sigma) since revision %d, "
+          "over the drift limit (%.3g mm, %.3g sigma): a bent or crashed "
+          "tool?\n",
+          who, drift.distance_mm(), drift.sigmas(), drift.previous_revision(),
+          drift.limit_mm(), drift.limit_sigmas());
+    }
+    if (quiet) continue;
+    if (!save.saved()) {
+      err << "tcpcal: " << who << ": " << save.reason() << "\n";
+    } else if (each) {
+      err << "tcpcal: " << who << ": saved revision "
+          << save.record().revision();
+      if (drift.has_previous()) {
+        err << absl::StrFormat(", drift %.3f mm (%.1f sigma) from revision %d",
+                               drift.distance_mm(), drift.sigmas(),
+                               drift.previous_revision());
+      }
+      err << "\n";
+    }
   }
-  if (quiet) return;
-  err << "tcpcal: " << who << ": saved revision " << record.revision();
-  if (drift.has_previous()) {
-    err << absl::StrFormat(", drift %.3f mm (%.1f sigma) from revision %d",
-                           drift.distance_mm(), drift.sigmas(),
-                           drift.previous_revision());
+  if (!quiet && !each) {
+    err << "tcpcal: saved " << saved << " of " << asked << " results\n";
   }
-  err << "\n";
 }
 
 // Solves on tcpcal-server through one CalibrateBatch stream. Problems with
@@ -436,6 +456,7 @@ absl::Status SolveRemote(const SolveFlags& flags,
   }
   const int total = static_cast<int>(requests.size());
   int done = 0;
+  std::vector<std::optional<v1::SaveOutcome>> saves(problems.size());
   absl::Status status = client.CalibrateBatch(
       requests,
       [&](int64_t index, v1::CalibrateResponse&& answer) {
@@ -443,11 +464,12 @@ absl::Status SolveRemote(const SolveFlags& flags,
         v1::Result* result = response->mutable_results(slot[index]);
         *result = std::move(*answer.mutable_result());
         if (answer.has_save()) {
-          ReportSave(*result, answer.save(), flags.quiet, err);
+          saves[slot[index]] = std::move(*answer.mutable_save());
         }
         progress.Update(++done, total);
       },
       stream);
+  if (flags.save) ReportSaves(*response, saves, flags.quiet, err);
   return status;
 }
 

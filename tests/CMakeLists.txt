@@ -49,3 +49,19 @@ add_subdirectory(proto)
 # The gRPC service in process: a real server on 127.0.0.1, real SQLite.
 tcpcal_add_test(server_test SOURCES server_test.cc
   LIBS tcpcal::service tcpcal::rpc_client tcpcal_test_health)
+
+# tcpcal-server as a process (signals, restarts) and the CLI against it.
+tcpcal_add_test(server_process_test SOURCES server_process_test.cc
+  LIBS tcpcal::rpc_client tcpcal_test_health SQLite::SQLite3)
+target_compile_definitions(server_process_test PRIVATE
+  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
+add_dependencies(server_process_test tcpcal_server tcpcal)
+
+# Another language as a client: Debian's /usr/bin/python3 with python3-grpcio
+# and python3-protobuf, against a real tcpcal-server.
+add_test(NAME python_client_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py
+          --stubs ${TCPCAL_PYTHON_STUBS}
+          --server $<TARGET_FILE:tcpcal_server>
+          --datasets ${TCPCAL_SHARED_DIR}/datasets)
+set_tests_properties(python_client_test PROPERTIES TIMEOUT 120)

@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "client/client.h"
-#include "grpc/health/v1/health.grpc.pb.h"
 #include "server/convert.h"
+#include "standard/health.grpc.pb.h"
 
 namespace tcpcal {
 namespace {

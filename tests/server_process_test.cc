@@ -1,0 +1,428 @@
+// tcpcal-server as a process: real signals, a real SQLite file, and the
+// tcpcal CLI talking to it, all on 127.0.0.1 with an ephemeral port.
+#include <fcntl.h>
+#include <google/protobuf/util/json_util.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+#include "client/client.h"
+#include "standard/health.grpc.pb.h"
+
+namespace tcpcal {
+namespace {
+
+namespace fs = std::filesystem;
+using Health = grpc::health::v1::HealthCheckResponse;
+
+const fs::path kDatasets = fs::path(TCPCAL_SHARED_DIR) / "datasets";
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() /
+      ("tcpcal_process_test_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// tcpcal-server started with --listen 127.0.0.1:0; the bound address is read
+// from its one line on stdout. Its log goes to a file for failure reports.
+class ServerProcess {
+ public:
+  ServerProcess(const fs::path& dir, const std::vector<std::string>& flags)
+      : log_(dir / "server.log") {
+    int out[2];
+    if (pipe(out) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(out[1], STDOUT_FILENO);
+      const int log = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      dup2(log, STDERR_FILENO);
+      close(out[0]);
+      std::vector<std::string> args = {TCPCAL_SERVER, "--listen=127.0.0.1:0",
+                                       "--db=" + (dir / "tools.db").string()};
+      args.insert(args.end(), flags.begin(), flags.end());
+      std::vector<char*> argv;
+      for (std::string& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    close(out[1]);
+    // "tcpcal-server listening on 127.0.0.1:PORT\n", within 30 s.
+    std::string line;
+    pollfd fd = {out[0], POLLIN, 0};
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (line.find('\n') == std::string::npos &&
+           std::chrono::steady_clock::now() < deadline) {
+      if (poll(&fd, 1, 100) <= 0) continue;
+      char buffer[256];
+      const ssize_t n = read(out[0], buffer, sizeof buffer);
+      if (n <= 0) break;
+      line.append(buffer, n);
+    }
+    close(out[0]);
+    const std::string prefix = "listening on ";
+    const size_t at = line.find(prefix);
+    if (at != std::string::npos) {
+      address_ = line.substr(at + prefix.size());
+      address_.erase(address_.find_last_not_of("\r\n") + 1);
+    }
+  }
+
+  ~ServerProcess() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+
+  const std::string& address() const { return address_; }
+  std::string log() const { return Slurp(log_); }
+
+  void Signal(int signal) { kill(pid_, signal); }
+
+  // The exit code, or -1 when it does not exit within the timeout, 128+N
+  // when killed by signal N.
+  int Wait(std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      int status = 0;
+      const pid_t done = waitpid(pid_, &status, WNOHANG);
+      if (done == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return -1;
+  }
+
+ private:
+  fs::path log_;
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  std::string address_;
+};
+
+Client MakeClient(const std::string& address) {
+  ClientOptions options;
+  options.address = address;
+  return Client(options);
+}
+
+std::vector<v1::CalibrateRequest> Fleet() {
+  absl::StatusOr<LogRequests> log =
+      ReadLogRequests((kDatasets / "fleet.csv").string());
+  EXPECT_TRUE(log.ok()) << log.status();
+  return log.ok() ? log->requests : std::vector<v1::CalibrateRequest>{};
+}
+
+std::string IntegrityCheck(const fs::path& db) {
+  sqlite3* handle = nullptr;
+  std::string result = "cannot open";
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) ==
+      SQLITE_OK) {
+    sqlite3_stmt* statement = nullptr;
+    if (sqlite3_prepare_v2(handle, "PRAGMA integrity_check", -1, &statement,
+                           nullptr) == SQLITE_OK &&
+        sqlite3_step(statement) == SQLITE_ROW) {
+      result = reinterpret_cast<const char*>(sqlite3_column_text(statement, 0));
+    }
+    sqlite3_finalize(statement);
+  }
+  sqlite3_close(handle);
+  return result;
+}
+
+TEST(ServerProcess, SigtermDuringABatchKeepsEveryAcknowledgedSave) {
+  const fs::path dir = TempDir("sigterm");
+  ServerProcess server(dir, {"--threads=2", "--shutdown_grace_ms=3000"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+
+  // A long stream of saves (about 5 ms each, synchronous=FULL): SIGTERM
+  // lands in the middle of it.
+  const std::vector<v1::CalibrateRequest> fleet = Fleet();
+  std::mutex mu;
+  std::set<std::tuple<std::string, std::string, int64_t>> acknowledged;
+  std::atomic<int> count{0};
+  absl::Status stream_status;
+  std::thread streamer([&] {
+    Client client = MakeClient(server.address());
+    int64_t sent = 0;
+    StreamOptions options;
+    options.max_in_flight = 32;
+    options.chunk_size = 4;
+    options.timeout = std::chrono::milliseconds(120000);
+    stream_status = client.CalibrateStream(
+        [&](v1::CalibrateRequest* request) {
+          if (sent == 20000) return false;
+          *request = fleet[sent % fleet.size()];
+          request->mutable_save()->set_save(true);
+          ++sent;
+          return true;
+        },
+        [&](int64_t, v1::CalibrateResponse&& response) {
+          if (!response.save().saved()) return;
+          std::lock_guard<std::mutex> lock(mu);
+          acknowledged.emplace(response.save().record().robot(),
+                               response.save().record().tool(),
+                               response.save().record().revision());
+          count.fetch_add(1);
+        },
+        options);
+  });
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (count.load() < 100 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_GE(count.load(), 100) << server.log();
+  server.Signal(SIGTERM);
+  EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 0) << server.log();
+  streamer.join();
+  // The stream was cut short: an error, never a crash or a hang.
+  EXPECT_FALSE(stream_status.ok());
+  EXPECT_NE(server.log().find("shut down; tool library closed"),
+            std::string::npos)
+      << server.log();
+
+  EXPECT_EQ(IntegrityCheck(dir / "tools.db"), "ok");
+  // Every acknowledged save is there after a restart.
+  ServerProcess again(dir, {});
+  ASSERT_FALSE(again.address().empty()) << again.log();
+  Client client = MakeClient(again.address());
+  std::map<std::pair<std::string, std::string>, std::set<int64_t>> stored;
+  for (const auto& [robot, tool, revision] : acknowledged) {
+    auto& revisions = stored[{robot, tool}];
+    if (revisions.empty()) {
+      absl::StatusOr<std::vector<v1::ToolRecord>> history =
+          client.ToolHistory(robot, tool);
+      ASSERT_TRUE(history.ok()) << history.status();
+      for (const v1::ToolRecord& r : *history) revisions.insert(r.revision());
+    }
+    EXPECT_EQ(revisions.count(revision), 1u)
+        << robot << "/" << tool << " " << revision;
+  }
+  again.Signal(SIGINT);
+  EXPECT_EQ(again.Wait(std::chrono::seconds(30)), 0) << again.log();
+  fs::remove_all(dir);
+}
+
+TEST(ServerProcess, HealthTurnsNotServingOnShutdown) {
+  const fs::path dir = TempDir("health");
+  ServerProcess server(dir, {"--shutdown_grace_ms=500"});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  auto stub = grpc::health::v1::Health::NewStub(grpc::CreateChannel(
+      server.address(), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() +
+                       std::chrono::seconds(30));
+  auto watch = stub->Watch(&context, grpc::health::v1::HealthCheckRequest());
+  Health status;
+  ASSERT_TRUE(watch->Read(&status));
+  EXPECT_EQ(status.status(), Health::SERVING);
+  server.Signal(SIGTERM);
+  std::vector<Health::ServingStatus> seen;
+  while (watch->Read(&status)) seen.push_back(status.status());
+  ASSERT_FALSE(seen.empty()) << server.log();
+  EXPECT_EQ(seen.front(), Health::NOT_SERVING);
+  EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 0) << server.log();
+  fs::remove_all(dir);
+}
+
+TEST(ServerProcess, BadFlagsAndAnUnusableDatabaseExitNonZero) {
+  const fs::path dir = TempDir("flags");
+  {
+    ServerProcess server(dir, {"--max_poses=0"});
+    EXPECT_TRUE(server.address().empty());
+    EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 2);
+    EXPECT_NE(server.log().find("--max_poses must be > 0"), std::string::npos)
+        << server.log();
+  }
+  {
+    fs::create_directories(dir / "adir");
+    ServerProcess server(dir, {"--db=" + (dir / "adir").string()});
+    EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 1);
+    EXPECT_NE(server.log().find((dir / "adir").string()), std::string::npos)
+        << server.log();
+  }
+  fs::remove_all(dir);
+}
+
+// The tcpcal CLI against the server.
+struct CliRun {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+CliRun Tcpcal(const fs::path& dir, const std::string& args) {
+  const std::string command = std::string("'") + TCPCAL_CLI + "' " + args +
+                              " >'" + (dir / "cli.out").string() + "' 2>'" +
+                              (dir / "cli.err").string() + "' </dev/null";
+  const int status = std::system(command.c_str());
+  CliRun run;
+  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  run.out = Slurp(dir / "cli.out");
+  run.err = Slurp(dir / "cli.err");
+  return run;
+}
+
+class CliServerTest : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(TempDir("cli"));
+    server_ = new ServerProcess(*dir_, {});
+  }
+  static void TearDownTestSuite() {
+    server_->Signal(SIGTERM);
+    server_->Wait(std::chrono::seconds(30));
+    delete server_;
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  void SetUp() override {
+    ASSERT_FALSE(server_->address().empty()) << server_->log();
+  }
+  std::string Server() const { return " --server " + server_->address(); }
+
+  static fs::path* dir_;
+  static ServerProcess* server_;
+};
+
+fs::path* CliServerTest::dir_ = nullptr;
+ServerProcess* CliServerTest::server_ = nullptr;
+
+TEST_F(CliServerTest, SolveGivesTheLocalOutputForEveryDataset) {
+  std::vector<fs::path> files;
+  for (const fs::path& folder : {kDatasets, kDatasets / "real"}) {
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      if (entry.path().extension() == ".csv") files.push_back(entry.path());
+    }
+  }
+  ASSERT_GT(files.size(), 10u);
+  for (const fs::path& csv : files) {
+    for (const std::string format : {"json", "text"}) {
+      const std::string args =
+          "solve --quiet --format " + format + " '" + csv.string() + "'";
+      const CliRun local = Tcpcal(*dir_, args);
+      const CliRun remote = Tcpcal(*dir_, args + Server());
+      EXPECT_EQ(remote.code, local.code) << csv << "\n" << remote.err;
+      EXPECT_EQ(remote.out, local.out) << csv << " " << format;
+    }
+  }
+}
+
+TEST_F(CliServerTest, BadInputGivesTheLocalOutput) {
+  for (const auto& entry : fs::directory_iterator(kDatasets / "bad")) {
+    if (entry.path().extension() != ".csv") continue;
+    const std::string args =
+        "solve --quiet --format json '" + entry.path().string() + "'";
+    const CliRun local = Tcpcal(*dir_, args);
+    const CliRun remote = Tcpcal(*dir_, args + Server());
+    EXPECT_EQ(remote.code, local.code) << entry.path() << "\n" << remote.err;
+    EXPECT_EQ(remote.out, local.out) << entry.path();
+    EXPECT_EQ(remote.err, local.err) << entry.path();
+  }
+}
+
+TEST_F(CliServerTest, SaveThenToolsListShowHistoryDelete) {
+  const std::string csv = (kDatasets / "twelve_noisy.csv").string();
+  CliRun run = Tcpcal(
+      *dir_, "solve --save --note 'first touch-up' '" + csv + "'" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.err.find("saved revision 1"), std::string::npos) << run.err;
+  // The log names its robot and tool; find them from the list.
+  run = Tcpcal(*dir_, "tools list --format json" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::ListToolsResponse listed;
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(run.out, &listed).ok())
+      << run.out;
+  ASSERT_GE(listed.tools_size(), 1);
+  const std::string robot = listed.tools(0).robot();
+  const std::string tool = listed.tools(0).tool();
+  EXPECT_EQ(listed.tools(0).note(), "first touch-up");
+
+  run = Tcpcal(*dir_, "solve --save '" + csv + "'" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.err.find("saved revision 2, drift 0.000 mm"), std::string::npos)
+      << run.err;
+
+  run = Tcpcal(*dir_, "tools list" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.out.find(robot), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("SAVED (UTC)"), std::string::npos) << run.out;
+
+  run = Tcpcal(*dir_, "tools show " + robot + " " + tool + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.out.find("revision   2"), std::string::npos) << run.out;
+
+  run = Tcpcal(*dir_, "tools delete " + robot + " " + tool + " --note retired" +
+                          Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  run = Tcpcal(*dir_, "tools show " + robot + " " + tool + Server());
+  EXPECT_EQ(run.code, 1);
+  EXPECT_NE(run.err.find(tool), std::string::npos) << run.err;
+
+  run = Tcpcal(*dir_,
+               "tools history --format json " + robot + " " + tool + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::ToolHistoryResponse history;
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(run.out, &history).ok())
+      << run.out;
+  ASSERT_EQ(history.records_size(), 3);
+  EXPECT_EQ(history.records(0).revision(), 1);
+  EXPECT_EQ(history.records(2).kind(), v1::RECORD_KIND_DELETION);
+  EXPECT_EQ(history.records(2).note(), "retired");
+}
+
+TEST_F(CliServerTest, UnknownToolsAndAnAbsentServerAreClearErrors) {
+  CliRun run = Tcpcal(*dir_, "tools show nobody nothing" + Server());
+  EXPECT_EQ(run.code, 1);
+  EXPECT_NE(run.err.find("nothing"), std::string::npos) << run.err;
+  run = Tcpcal(*dir_, "tools history nobody nothing" + Server());
+  EXPECT_EQ(run.code, 1);
+  run = Tcpcal(*dir_, "tools frobnicate" + Server());
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("unknown subcommand 'frobnicate'"), std::string::npos);
+  run = Tcpcal(*dir_, "tools list --server 127.0.0.1:1 --timeout 2");
+  EXPECT_EQ(run.code, 3);
+  EXPECT_NE(run.err.find("127.0.0.1:1"), std::string::npos) << run.err;
+  run = Tcpcal(
+      *dir_, "solve --save '" + (kDatasets / "four_point.csv").string() + "'");
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("--server"), std::string::npos) << run.err;
+}
+
+}  // namespace
+}  // namespace tcpcal
