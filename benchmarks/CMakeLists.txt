@@ -23,3 +23,17 @@ add_test(NAME tcpcal_benchmarks_smoke
           --benchmark_min_time=0.01)
 set_tests_properties(tcpcal_benchmarks_smoke PROPERTIES
   LABELS "benchmark;smoke" TIMEOUT 60)
+
+# gRPC on loopback: each call beside an echo of the same payload.
+#   build/benchmarks/tcpcal_rpc_benchmarks
+add_executable(tcpcal_rpc_benchmarks rpc_benchmark.cc)
+target_link_libraries(tcpcal_rpc_benchmarks PRIVATE
+  tcpcal::service tcpcal::rpc_client glog::glog benchmark::benchmark)
+target_compile_definitions(tcpcal_rpc_benchmarks PRIVATE
+  TCPCAL_SHARED_DIR="${TCPCAL_SHARED_DIR}")
+add_test(NAME tcpcal_rpc_benchmarks_smoke
+  COMMAND tcpcal_rpc_benchmarks
+          --benchmark_filter=^BM_\(Echo|Calibrate\)Unary/.*threads:1$
+          --benchmark_min_time=0.01)
+set_tests_properties(tcpcal_rpc_benchmarks_smoke PROPERTIES
+  LABELS "benchmark;smoke" TIMEOUT 120)

@@ -34,3 +34,7 @@ target_link_libraries(tcpcal_cli
 
 add_executable(tcpcal tcpcal_main.cc)
 target_link_libraries(tcpcal PRIVATE tcpcal::cli glog::glog)
+
+# The README's example: a cell program calibrating a file (run by the tests).
+add_executable(calibrate_file examples/calibrate_file.cc)
+target_link_libraries(calibrate_file PRIVATE tcpcal::rpc_client)

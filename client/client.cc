@@ -33,6 +33,103 @@ absl::Status ToAbsl(const grpc::Status& status, const std::string& address,
   return absl::Status(code, message);
 }
 
+// Drives one bidirectional stream of BatchRequestChunk: a writer thread
+// sends while fewer than the window are unanswered; this thread reads, and
+// answered(response) handles a response message and returns how many
+// requests it answers.
+template <typename Response, typename Answered>
+absl::Status RunStream(
+    grpc::ClientReaderWriter<v1::BatchRequestChunk, Response>* stream,
+    const std::function<bool(v1::CalibrateRequest*)>& next,
+    const StreamOptions& options, const std::string& address,
+    const char* method, Answered answered_by) {
+  const int64_t window = std::max(1, options.max_in_flight);
+  const int chunk_size = std::max(1, options.chunk_size);
+  std::mutex mu;
+  std::condition_variable room;
+  int64_t sent = 0;
+  int64_t answered = 0;
+  bool reading_over = false;
+  bool write_failed = false;
+
+  std::thread writer([&] {
+    v1::BatchRequestChunk chunk;
+    bool more = true;
+    while (more) {
+      int64_t free = 0;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        room.wait(lock,
+                  [&] { return reading_over || sent - answered < window; });
+        if (reading_over) break;
+        free = window - (sent - answered);
+      }
+      const int count = static_cast<int>(std::min<int64_t>(chunk_size, free));
+      for (int i = 0; i < count; ++i) {
+        if (!next(chunk.add_requests())) {
+          chunk.mutable_requests()->RemoveLast();
+          more = false;
+          break;
+        }
+      }
+      if (chunk.requests_size() == 0) break;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        sent += chunk.requests_size();
+      }
+      if (!stream->Write(chunk)) {
+        std::lock_guard<std::mutex> lock(mu);
+        write_failed = true;
+        break;
+      }
+      chunk.Clear();
+    }
+    stream->WritesDone();
+  });
+
+  Response response;
+  while (stream->Read(&response)) {
+    const int64_t count = answered_by(response);
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      answered += count;
+    }
+    room.notify_one();
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    reading_over = true;
+  }
+  room.notify_one();
+  writer.join();
+  const grpc::Status status = stream->Finish();
+  if (!status.ok()) return ToAbsl(status, address, method);
+  if (answered != sent || write_failed) {
+    return absl::InternalError(absl::StrCat(method, ": the server answered ",
+                                            answered, " of ", sent,
+                                            " requests and closed the stream"));
+  }
+  return absl::OkStatus();
+}
+
+// Deadline of a stream of count requests: the given one, or 60 s plus 10 ms
+// a request.
+std::chrono::milliseconds StreamTimeout(const StreamOptions& options,
+                                        size_t count) {
+  return options.timeout.count() > 0
+             ? options.timeout
+             : std::chrono::milliseconds(60000 + 10 * count);
+}
+
+std::function<bool(v1::CalibrateRequest*)> FromVector(
+    const std::vector<v1::CalibrateRequest>& requests, size_t* next) {
+  return [&requests, next](v1::CalibrateRequest* request) {
+    if (*next == requests.size()) return false;
+    *request = requests[(*next)++];
+    return true;
+  };
+}
+
 }  // namespace
 
 absl::StatusOr<LogRequests> ReadLogRequests(const std::string& path) {
@@ -107,18 +204,9 @@ absl::StatusOr<v1::CalibrateResponse> Client::Calibrate(
 absl::Status Client::CalibrateBatch(
     const std::vector<v1::CalibrateRequest>& requests,
     const ResultCallback& on_result, const StreamOptions& options) {
-  size_t next_index = 0;
-  const auto timeout =
-      options.timeout.count() > 0
-          ? options.timeout
-          : std::chrono::milliseconds(60000 + 10 * requests.size());
-  return Stream(
-      [&](v1::CalibrateRequest* request) {
-        if (next_index == requests.size()) return false;
-        *request = requests[next_index++];
-        return true;
-      },
-      on_result, options, timeout);
+  size_t next = 0;
+  return Stream(FromVector(requests, &next), on_result, options,
+                StreamTimeout(options, requests.size()));
 }
 
 absl::Status Client::CalibrateStream(
@@ -131,85 +219,30 @@ absl::Status Client::Stream(
     const std::function<bool(v1::CalibrateRequest*)>& next,
     const ResultCallback& on_result, const StreamOptions& options,
     std::chrono::milliseconds timeout) {
-  const int64_t window = std::max(1, options.max_in_flight);
-  const int chunk_size = std::max(1, options.chunk_size);
   grpc::ClientContext context;
   if (timeout.count() > 0) context.set_deadline(Clock::now() + timeout);
-  std::unique_ptr<
-      grpc::ClientReaderWriter<v1::BatchRequestChunk, v1::BatchResponseChunk>>
-      stream = calibration_->CalibrateBatch(&context);
-
-  std::mutex mu;
-  std::condition_variable room;
-  int64_t sent = 0;
-  int64_t answered = 0;
-  bool reading_over = false;
-  bool write_failed = false;
-
-  // The writer sends while fewer than window requests are unanswered.
-  std::thread writer([&] {
-    v1::BatchRequestChunk chunk;
-    bool more = true;
-    while (more) {
-      int64_t free = 0;
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        room.wait(lock,
-                  [&] { return reading_over || sent - answered < window; });
-        if (reading_over) break;
-        free = window - (sent - answered);
-      }
-      const int count = static_cast<int>(std::min<int64_t>(chunk_size, free));
-      for (int i = 0; i < count; ++i) {
-        if (!next(chunk.add_requests())) {
-          chunk.mutable_requests()->RemoveLast();
-          more = false;
-          break;
+  auto stream = calibration_->CalibrateBatch(&context);
+  return RunStream(
+      stream.get(), next, options, options_.address, "CalibrateBatch",
+      [&](v1::BatchResponseChunk& response) {
+        for (v1::BatchResultItem& item : *response.mutable_items()) {
+          on_result(item.index(), std::move(*item.mutable_response()));
         }
-      }
-      if (chunk.requests_size() == 0) break;
-      const int n = chunk.requests_size();
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        sent += n;
-      }
-      if (!stream->Write(chunk)) {
-        std::lock_guard<std::mutex> lock(mu);
-        write_failed = true;
-        break;
-      }
-      chunk.Clear();
-    }
-    stream->WritesDone();
-  });
+        return response.items_size();
+      });
+}
 
-  v1::BatchResponseChunk response;
-  while (stream->Read(&response)) {
-    for (v1::BatchResultItem& item : *response.mutable_items()) {
-      on_result(item.index(), std::move(*item.mutable_response()));
-    }
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      answered += response.items_size();
-    }
-    room.notify_one();
-  }
-  {
-    std::lock_guard<std::mutex> lock(mu);
-    reading_over = true;
-  }
-  room.notify_one();
-  writer.join();
-  const grpc::Status status = stream->Finish();
-  if (!status.ok()) {
-    return ToAbsl(status, options_.address, "CalibrateBatch");
-  }
-  if (answered != sent || write_failed) {
-    return absl::InternalError(
-        absl::StrCat("CalibrateBatch: the server answered ", answered, " of ",
-                     sent, " requests and closed the stream"));
-  }
-  return absl::OkStatus();
+absl::Status Client::EchoBatch(
+    const std::vector<v1::CalibrateRequest>& requests,
+    const StreamOptions& options) {
+  grpc::ClientContext context;
+  context.set_deadline(Clock::now() + StreamTimeout(options, requests.size()));
+  auto stream = echo_->EchoBatch(&context);
+  size_t next = 0;
+  return RunStream(
+      stream.get(), FromVector(requests, &next), options, options_.address,
+      "EchoBatch",
+      [](v1::BatchRequestChunk& echoed) { return echoed.requests_size(); });
 }
 
 absl::StatusOr<v1::BatchResponse> Client::CalibrateFile(

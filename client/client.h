@@ -1,11 +1,15 @@
 // tcpcal::Client, the thin C++ client of tcpcal-server. A cell program
 // calibrates a log in a few lines:
 //
-//   tcpcal::Client client({.address = "127.0.0.1:50051"});
+//   tcpcal::ClientOptions options;
+//   options.address = "127.0.0.1:50051";
+//   tcpcal::Client client(options);
 //   absl::StatusOr<tcpcal::v1::BatchResponse> results =
 //       client.CalibrateFile("approaches.csv");
 //   if (!results.ok()) { /* unreadable file, server unreachable, ... */ }
 //   for (const auto& r : results->results()) { /* r.status(), r.tcp() */ }
+//
+// (client/examples/calibrate_file.cc is this as a program.)
 //
 // Every call has a deadline; transport errors come back as a status, never
 // as an exception or a crash; UNAVAILABLE is retried with exponential
@@ -117,9 +121,12 @@ class Client {
                                             const std::string& tool,
                                             const std::string& note = "");
 
-  // EchoService (benchmarks): the request back, unchanged.
+  // EchoService (benchmarks): the request back, unchanged; the stream form
+  // returns once every request came back.
   absl::StatusOr<v1::CalibrateRequest> Echo(
       const v1::CalibrateRequest& request);
+  absl::Status EchoBatch(const std::vector<v1::CalibrateRequest>& requests,
+                         const StreamOptions& options = {});
 
  private:
   // Runs call(context) with a fresh context and deadline, retrying

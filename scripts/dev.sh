@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # tcpcal's one entry point for a fresh Debian 12 machine:
 #   scripts/dev.sh setup   install what is missing, configure, build
-#   scripts/dev.sh demo    setup, then calibrate the bundled example
+#   scripts/dev.sh serve [FLAGS]
+#                          setup, then run tcpcal-server in the foreground
+#                          (127.0.0.1:50051, tool library var/tcpcal.db;
+#                          FLAGS go to the server, see tcpcal-server --help)
+#   scripts/dev.sh demo    setup, then calibrate the bundled example locally
 #   scripts/dev.sh test    setup, then run every test with ctest
 # Installing needs root (or sudo); nothing is downloaded but Debian packages.
 set -euo pipefail
@@ -45,6 +49,12 @@ build() {
 }
 
 case "${1:-}" in
+  serve)
+    shift
+    install_missing
+    build
+    exec "$BUILD_DIR/server/tcpcal-server" "$@"
+    ;;
   setup)
     install_missing
     build
@@ -60,7 +70,7 @@ case "${1:-}" in
     ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
     ;;
   *)
-    echo "usage: scripts/dev.sh setup|demo|test" >&2
+    echo "usage: scripts/dev.sh setup|serve [FLAGS]|demo|test" >&2
     exit 2
     ;;
 esac

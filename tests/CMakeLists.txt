@@ -54,8 +54,9 @@ tcpcal_add_test(server_test SOURCES server_test.cc
 tcpcal_add_test(server_process_test SOURCES server_process_test.cc
   LIBS tcpcal::rpc_client tcpcal_test_health SQLite::SQLite3)
 target_compile_definitions(server_process_test PRIVATE
-  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
-add_dependencies(server_process_test tcpcal_server tcpcal)
+  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>"
+  TCPCAL_EXAMPLE="$<TARGET_FILE:calibrate_file>")
+add_dependencies(server_process_test tcpcal_server tcpcal calibrate_file)
 
 # Another language as a client: Debian's /usr/bin/python3 with python3-grpcio
 # and python3-protobuf, against a real tcpcal-server.

@@ -424,5 +424,24 @@ TEST_F(CliServerTest, UnknownToolsAndAnAbsentServerAreClearErrors) {
   EXPECT_NE(run.err.find("--server"), std::string::npos) << run.err;
 }
 
+TEST(Example, TheReadmeClientProgramCalibratesAFile) {
+  const fs::path dir = TempDir("example");
+  ServerProcess server(dir, {});
+  ASSERT_FALSE(server.address().empty()) << server.log();
+  const std::string command =
+      std::string("'") + TCPCAL_EXAMPLE + "' " + server.address() + " '" +
+      (kDatasets / "four_point.csv").string() + "' >'" +
+      (dir / "example.out").string() + "' 2>&1";
+  const int status = std::system(command.c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << Slurp(dir / "example.out");
+  EXPECT_NE(Slurp(dir / "example.out").find("r1/gripper: TCP 0.96"),
+            std::string::npos)
+      << Slurp(dir / "example.out");
+  server.Signal(SIGTERM);
+  EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 0);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace tcpcal

@@ -1,0 +1,202 @@
+// tcpcal-server on loopback, each call measured beside an echo of the same
+// payload in the same run, so that the service's cost over bare gRPC reads
+// as a ratio:
+//
+//   build/benchmarks/tcpcal_rpc_benchmarks
+//
+// (the server's per-call log lines go to /tmp/tcpcal_rpc_benchmark_logs).
+//
+// The server runs in this process (its own threads, a real TCP socket on
+// 127.0.0.1, a real SQLite file under /tmp); every client has a channel of
+// its own. Unary cases report latency percentiles (p50_us, p90_us, p99_us)
+// besides the mean; stream cases report problems per second.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include "client/client.h"
+#include "glog/logging.h"
+#include "server/server.h"
+
+namespace tcpcal {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+struct Env {
+  std::unique_ptr<Server> server;
+  // Eight-pose problems: windows of eight of the twelve poses of
+  // twelve_noisy.csv, so consecutive requests differ.
+  std::vector<v1::CalibrateRequest> eight;
+};
+
+Env& GetEnv() {
+  static Env* env = [] {
+    auto* e = new Env();
+    const fs::path dir = fs::temp_directory_path() /
+                         ("tcpcal_rpc_benchmark_" + std::to_string(getpid()));
+    fs::remove_all(dir);
+    ServerConfig config;
+    config.listen = "127.0.0.1:0";
+    config.db_path = (dir / "tools.db").string();
+    absl::StatusOr<std::unique_ptr<Server>> server = Server::Start(config);
+    if (!server.ok()) {
+      std::fprintf(stderr, "cannot start the server: %s\n",
+                   server.status().ToString().c_str());
+      std::exit(1);
+    }
+    e->server = *std::move(server);
+    absl::StatusOr<LogRequests> log = ReadLogRequests(
+        std::string(TCPCAL_SHARED_DIR) + "/datasets/twelve_noisy.csv");
+    if (!log.ok() || log->requests.empty()) {
+      std::fprintf(stderr, "cannot read twelve_noisy.csv\n");
+      std::exit(1);
+    }
+    const v1::Problem& twelve = log->requests[0].problem();
+    for (int offset = 0; offset < twelve.poses_size(); ++offset) {
+      v1::CalibrateRequest& request = e->eight.emplace_back();
+      *request.mutable_problem() = twelve;
+      request.mutable_problem()->clear_poses();
+      for (int k = 0; k < 8; ++k) {
+        *request.mutable_problem()->add_poses() =
+            twelve.poses((offset + k) % twelve.poses_size());
+      }
+    }
+    return e;
+  }();
+  return *env;
+}
+
+Client MakeClient() {
+  ClientOptions options;
+  options.address = GetEnv().server->address();
+  return Client(options);
+}
+
+void Percentiles(benchmark::State& state, std::vector<double>& us) {
+  if (us.empty()) return;
+  std::sort(us.begin(), us.end());
+  auto at = [&](double q) {
+    return us[std::min(us.size() - 1, static_cast<size_t>(q * us.size()))];
+  };
+  const auto avg = benchmark::Counter::kAvgThreads;
+  state.counters["p50_us"] = benchmark::Counter(at(0.50), avg);
+  state.counters["p90_us"] = benchmark::Counter(at(0.90), avg);
+  state.counters["p99_us"] = benchmark::Counter(at(0.99), avg);
+}
+
+// One 8-pose problem per call: Calibrate (robust solve with covariance)
+// against Echo of the same request.
+template <bool kEcho>
+void BM_Unary(benchmark::State& state) {
+  Env& env = GetEnv();
+  Client client = MakeClient();
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  size_t i = 0;
+  for (auto _ : state) {
+    const v1::CalibrateRequest& request = env.eight[i++ % env.eight.size()];
+    const Clock::time_point start = Clock::now();
+    const bool ok = kEcho ? client.Echo(request).ok()
+                          : client.Calibrate(request).ok();
+    us.push_back(
+        std::chrono::duration<double, std::micro>(Clock::now() - start)
+            .count());
+    if (!ok) {
+      state.SkipWithError("call failed");
+      break;
+    }
+  }
+  Percentiles(state, us);
+  state.SetItemsProcessed(state.iterations());
+}
+
+// range(0) eight-pose problems through one stream per client thread:
+// CalibrateBatch against EchoBatch of the same requests.
+template <bool kEcho>
+void BM_Stream(benchmark::State& state) {
+  Env& env = GetEnv();
+  Client client = MakeClient();
+  std::vector<v1::CalibrateRequest> requests;
+  for (int64_t i = 0; i < state.range(0); ++i) {
+    requests.push_back(env.eight[i % env.eight.size()]);
+  }
+  int64_t answered = 0;
+  for (auto _ : state) {
+    const absl::Status status =
+        kEcho ? client.EchoBatch(requests)
+              : client.CalibrateBatch(
+                    requests,
+                    [&](int64_t, v1::CalibrateResponse&& response) {
+                      answered += response.result().status() ==
+                                  v1::STATUS_OK;
+                    });
+    if (!status.ok()) {
+      state.SkipWithError(status.ToString().c_str());
+      break;
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+
+BENCHMARK_TEMPLATE(BM_Unary, true)
+    ->Name("BM_EchoUnary")
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond)
+    ->Threads(1)
+    ->Threads(8);
+BENCHMARK_TEMPLATE(BM_Unary, false)
+    ->Name("BM_CalibrateUnary")
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond)
+    ->Threads(1)
+    ->Threads(8);
+// 20,000 problems from one client; 2,500 from each of 8 clients at once.
+BENCHMARK_TEMPLATE(BM_Stream, true)
+    ->Name("BM_EchoBatch")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Args({20000})
+    ->Threads(1);
+BENCHMARK_TEMPLATE(BM_Stream, false)
+    ->Name("BM_CalibrateBatch")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Args({20000})
+    ->Threads(1);
+BENCHMARK_TEMPLATE(BM_Stream, true)
+    ->Name("BM_EchoBatch")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Args({2500})
+    ->Threads(8);
+BENCHMARK_TEMPLATE(BM_Stream, false)
+    ->Name("BM_CalibrateBatch")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Args({2500})
+    ->Threads(8);
+
+}  // namespace
+}  // namespace tcpcal
+
+int main(int argc, char** argv) {
+  // The server logs one line per call, as in production: to files under
+  // /tmp/tcpcal_rpc_benchmark_logs, not to the terminal.
+  const std::filesystem::path logs =
+      std::filesystem::temp_directory_path() / "tcpcal_rpc_benchmark_logs";
+  std::filesystem::create_directories(logs);
+  FLAGS_log_dir = logs.string();
+  google::InitGoogleLogging(argv[0]);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
