@@ -2,6 +2,7 @@
 #   tcpcal::proto  the messages (no gRPC; the solver edge and CLI use these)
 #   tcpcal::grpc   the service stubs (server and client library only)
 set(TCPCAL_PROTOS
+  tcpcal/v1/robot_model.proto
   tcpcal/v1/calibration.proto
   tcpcal/v1/tool_library.proto
   tcpcal/v1/service.proto
