@@ -1,6 +1,7 @@
 # The calibration engine: Eigen and Ceres only, no protobuf, no gRPC.
 add_library(tcpcal_solver
   calibration.cc
+  kinematics.cc
   linear_model.cc
   rotation.cc
 )
