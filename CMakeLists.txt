@@ -23,6 +23,9 @@ find_package(Protobuf REQUIRED)
 find_package(absl REQUIRED)
 find_package(gRPC REQUIRED)
 find_package(SQLite3 REQUIRED)
+# URDF robot models (liburdfdom-dev; its config also finds console_bridge
+# and urdfdom_headers).
+find_package(urdfdom REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)

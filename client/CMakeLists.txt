@@ -1,11 +1,13 @@
 # Reading approach logs into proto problems, and the tcpcal CLI.
 add_library(tcpcal_client
   approach_log.cc
+  robot_model_file.cc
 )
 add_library(tcpcal::client ALIAS tcpcal_client)
 target_include_directories(tcpcal_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_client
   PUBLIC tcpcal::proto tcpcal::solver absl::status absl::statusor absl::strings
+  PRIVATE urdfdom::urdfdom_model
 )
 
 add_library(tcpcal_cli

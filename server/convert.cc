@@ -1,6 +1,8 @@
 #include "server/convert.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "solver/rotation.h"
@@ -182,7 +184,123 @@ Method ResolveMethod(const v1::Problem& proto) {
   return Method::kMultiApproach;
 }
 
+absl::Status ToMotion(const v1::RigidTransform& t, const std::string& field,
+                      const std::string& source, RigidMotion* out) {
+  if (!std::isfinite(t.x_mm()) || !std::isfinite(t.y_mm()) ||
+      !std::isfinite(t.z_mm()) || !std::isfinite(t.qw()) ||
+      !std::isfinite(t.qx()) || !std::isfinite(t.qy()) ||
+      !std::isfinite(t.qz())) {
+    return FieldError(field, "not a finite number", source);
+  }
+  out->translation_mm = Eigen::Vector3d(t.x_mm(), t.y_mm(), t.z_mm());
+  Eigen::Quaterniond q(t.qw(), t.qx(), t.qy(), t.qz());
+  if (q.coeffs().isZero(0.0)) {
+    out->rotation = Eigen::Matrix3d::Identity();
+    return absl::OkStatus();
+  }
+  if (std::abs(q.norm() - 1.0) > 1e-6) {
+    return FieldError(
+        field, absl::StrCat("quaternion norm ", q.norm(), ", expected 1"),
+        source);
+  }
+  out->rotation = q.normalized().toRotationMatrix();
+  return absl::OkStatus();
+}
+
+// Poses given as joints: the flange pose by forward kinematics.
+absl::Status JointPose(const v1::Pose& in, const std::string& field,
+                       const KinematicChain& chain, std::vector<double>* q,
+                       FlangePose* out) {
+  if (in.has_position() ||
+      in.orientation_case() != v1::Pose::ORIENTATION_NOT_SET) {
+    return FieldError(field,
+                      "has both joints and a flange position or orientation; "
+                      "give one",
+                      in.source());
+  }
+  q->resize(chain.joints.size());
+  JointValueError error;
+  if (!ModelJointValues(chain, in.joints().data(), in.joints_size(), q->data(),
+                        &error)) {
+    return FieldError(error.joint < 0
+                          ? field + ".joints"
+                          : absl::StrCat(field, ".joints[", error.joint, "]"),
+                      error.message, in.source());
+  }
+  ForwardKinematics(chain, q->data(), &out->world_from_flange_rotation,
+                    &out->flange_in_world);
+  return absl::OkStatus();
+}
+
 }  // namespace
+
+absl::Status ChainFromProto(const v1::RobotModel& model,
+                            KinematicChain* chain) {
+  *chain = KinematicChain();
+  chain->name = model.name();
+  const std::string& source = model.source();
+  if (model.joints().empty()) {
+    return FieldError("robot_model.joints", "none given", source);
+  }
+  chain->joints.resize(model.joints_size());
+  for (int i = 0; i < model.joints_size(); ++i) {
+    const v1::RobotJoint& in = model.joints(i);
+    const std::string field = absl::StrCat("robot_model.joints[", i, "]");
+    KinematicJoint& out = chain->joints[i];
+    out.name = in.name();
+    absl::Status status =
+        ToMotion(in.parent_from_joint(), field + ".parent_from_joint", source,
+                 &out.parent_from_joint);
+    if (!status.ok()) return status;
+    const Eigen::Vector3d axis(in.axis_x(), in.axis_y(), in.axis_z());
+    if (!axis.allFinite() || axis.norm() < 1e-9) {
+      return FieldError(field + ".axis", "zero or not finite", source);
+    }
+    out.axis = axis.normalized();
+    if (!std::isfinite(in.offset_rad())) {
+      return FieldError(field + ".offset_rad", "not a finite number", source);
+    }
+    out.offset_rad = in.offset_rad();
+    if (in.has_limits()) {
+      const v1::JointLimits& l = in.limits();
+      if (!std::isfinite(l.lower_rad()) || !std::isfinite(l.upper_rad()) ||
+          l.lower_rad() > l.upper_rad()) {
+        return FieldError(field + ".limits",
+                          absl::StrCat("[", l.lower_rad(), ", ", l.upper_rad(),
+                                       "] rad is not an interval"),
+                          source);
+      }
+      out.has_limits = true;
+      out.lower_rad = l.lower_rad();
+      out.upper_rad = l.upper_rad();
+    }
+  }
+  absl::Status status =
+      ToMotion(model.joint_from_flange(), "robot_model.joint_from_flange",
+               source, &chain->joint_from_flange);
+  if (!status.ok()) return status;
+  for (int c = 0; c < model.couplings_size(); ++c) {
+    const v1::JointCoupling& in = model.couplings(c);
+    const int n = model.joints_size();
+    if (in.joint_number() < 1 || in.joint_number() > n ||
+        in.source_joint_number() < 1 || in.source_joint_number() > n ||
+        in.joint_number() == in.source_joint_number() ||
+        !std::isfinite(in.factor())) {
+      return FieldError(
+          absl::StrCat("robot_model.couplings[", c, "]"),
+          absl::StrCat("joint_number ", in.joint_number(),
+                       ", source_joint_number ", in.source_joint_number(),
+                       ": expected two different joints of 1..", n,
+                       " and a finite factor"),
+          source);
+    }
+    chain->couplings.push_back(
+        {in.joint_number() - 1, in.source_joint_number() - 1, in.factor()});
+  }
+  std::string error;
+  if (!chain->IsValid(&error)) return FieldError("robot_model", error, source);
+  return absl::OkStatus();
+}
 
 absl::Status FromProto(const v1::Problem& proto, Problem* problem,
                        SolveOptions* options) {
@@ -190,21 +308,48 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
   *options = SolveOptions();
   problem->method = ResolveMethod(proto);
   problem->poses.resize(proto.poses_size());
+  // The chain, converted once when the first pose given as joints needs it.
+  KinematicChain chain;
+  bool have_chain = false;
+  std::vector<double> q;
   for (int i = 0; i < proto.poses_size(); ++i) {
     const v1::Pose& in = proto.poses(i);
     const std::string field = absl::StrCat("poses[", i, "]");
-    if (!in.has_position()) {
-      return FieldError(field + ".position", "missing", in.source());
-    }
-    if (!Finite(in.position())) {
-      return FieldError(field + ".position", "not a finite number",
-                        in.source());
+    if (!in.joints().empty()) {
+      if (!have_chain) {
+        if (!proto.has_robot_model()) {
+          return proto.robot_model_name().empty()
+                     ? FieldError("robot_model",
+                                  absl::StrCat(field,
+                                               " is given as joints; a robot "
+                                               "model is needed"))
+                     : FieldError("robot_model_name",
+                                  absl::StrCat("'", proto.robot_model_name(),
+                                               "' was not resolved to a "
+                                               "robot_model (only the server "
+                                               "keeps robot models by name)"));
+        }
+        absl::Status status = ChainFromProto(proto.robot_model(), &chain);
+        if (!status.ok()) return status;
+        have_chain = true;
+      }
+      absl::Status status = JointPose(in, field, chain, &q, &problem->poses[i]);
+      if (!status.ok()) return status;
+    } else {
+      if (!in.has_position()) {
+        return FieldError(field + ".position", "missing", in.source());
+      }
+      if (!Finite(in.position())) {
+        return FieldError(field + ".position", "not a finite number",
+                          in.source());
+      }
+      FlangePose& out = problem->poses[i];
+      out.flange_in_world = ToEigen(in.position());
+      absl::Status status =
+          ToRotation(in, field, &out.world_from_flange_rotation);
+      if (!status.ok()) return status;
     }
     FlangePose& out = problem->poses[i];
-    out.flange_in_world = ToEigen(in.position());
-    absl::Status status =
-        ToRotation(in, field, &out.world_from_flange_rotation);
-    if (!status.ok()) return status;
     out.group = in.group();
     switch (in.role()) {
       case v1::POSE_ROLE_TOOL:

@@ -8,7 +8,9 @@
 
 #include "absl/status/status.h"
 #include "solver/calibration.h"
+#include "solver/kinematics.h"
 #include "tcpcal/v1/calibration.pb.h"
+#include "tcpcal/v1/robot_model.pb.h"
 
 namespace tcpcal {
 
@@ -16,8 +18,19 @@ namespace tcpcal {
 // INVALID_ARGUMENT with a message naming the field, e.g.
 // "poses[3].quaternion: quaternion norm 1.5, expected 1 (four_point.csv:5)".
 // The method is resolved here when unspecified (see v1::Method).
+// Poses given as joints are turned into flange poses with the problem's
+// robot_model (forward kinematics), after checking the joint count against
+// the model, that every value is finite and within the model's limits, e.g.
+// "poses[3].joints[2]: 200 deg (3.49 rad) is outside the limits [-170, 170]
+// deg of joint 3 ('joint_3') (joints.csv:5)". A robot_model_name without a
+// robot_model is refused: names are resolved by the server before this.
 absl::Status FromProto(const v1::Problem& proto, Problem* problem,
                        SolveOptions* options);
+
+// The kinematic chain of a proto robot model (lengths mm, angles rad, as
+// the proto has them). INVALID_ARGUMENT naming the field, e.g.
+// "robot_model.joints[2].axis: zero vector (ur5e.dh.json)".
+absl::Status ChainFromProto(const v1::RobotModel& model, KinematicChain* chain);
 
 // The proto result of a solve: robot, tool and source echoed, every pose's
 // residual with its id.

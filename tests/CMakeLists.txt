@@ -28,10 +28,15 @@ tcpcal_add_test(calibration_test SOURCES calibration_test.cc
   LIBS tcpcal::solver tcpcal::testing Ceres::ceres)
 tcpcal_add_test(monte_carlo_test SOURCES monte_carlo_test.cc
   LIBS tcpcal::solver tcpcal::testing)
+# Forward kinematics, checked through the model files and the engine edge.
+tcpcal_add_test(kinematics_test SOURCES kinematics_test.cc
+  LIBS tcpcal::solver tcpcal::client tcpcal::engine)
 
 # Ingest, engine edge and CLI.
 tcpcal_add_test(approach_log_test SOURCES approach_log_test.cc
   LIBS tcpcal::client)
+tcpcal_add_test(robot_model_file_test SOURCES robot_model_file_test.cc
+  LIBS tcpcal::client tcpcal::engine)
 tcpcal_add_test(engine_test SOURCES engine_test.cc LIBS tcpcal::engine)
 tcpcal_add_test(datasets_test SOURCES datasets_test.cc
   LIBS tcpcal::client tcpcal::engine)
