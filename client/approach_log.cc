@@ -371,7 +371,11 @@ struct Header {
   std::array<int, kColumnCount> field_of_column;
   // Known column of each field, -1 for ignored columns.
   std::vector<int> column_of_field;
+  // The pose's orientation set; null in a joint log.
   const OrientationSet* orientation = nullptr;
+  // A joint log (j1..jN and no complete flange pose): the field index of
+  // j1, j2, ... in order. Empty for a pose log.
+  std::vector<int> joint_fields;
 
   bool Has(Column column) const { return field_of_column[column] >= 0; }
 };
@@ -401,8 +405,12 @@ absl::Status ParseHeader(std::string_view line, int line_number,
   header->field_count = static_cast<int>(fields.size());
   header->column_of_field.assign(fields.size(), -1);
   std::vector<std::string_view> joint_columns;
+  std::vector<int> joint_column_fields;
   for (size_t f = 0; f < fields.size(); ++f) {
-    if (IsJointColumn(fields[f])) joint_columns.push_back(fields[f]);
+    if (IsJointColumn(fields[f])) {
+      joint_columns.push_back(fields[f]);
+      joint_column_fields.push_back(static_cast<int>(f));
+    }
     for (int column = 0; column < kColumnCount; ++column) {
       if (!EqualsIgnoreCase(fields[f], kColumnNames[column])) continue;
       if (header->field_of_column[column] >= 0) {
@@ -436,10 +444,31 @@ absl::Status ParseHeader(std::string_view line, int line_number,
       header->Has(kX) && header->Has(kY) && header->Has(kZ);
 
   if (!joint_columns.empty() && (complete.empty() || !has_position)) {
-    return absl::InvalidArgumentError(
-        Cat(file_name, ": header: columns ", Join(joint_columns, ","),
-            " are joint angles; joint-angle logs need a robot model (not "
-            "supported yet)"));
+    // A joint log: the columns must be j1..jN, each once. Pose columns that
+    // do not make a complete flange pose are not read.
+    const int n = static_cast<int>(joint_columns.size());
+    header->joint_fields.assign(n, -1);
+    for (int k = 0; k < n; ++k) {
+      const std::string_view digits = joint_columns[k].substr(1);
+      int number = 0;
+      for (char c : digits) {
+        number = number > 1000 ? number : number * 10 + (c - '0');
+      }
+      if (number < 1 || number > n) {
+        return absl::InvalidArgumentError(
+            Cat(file_name, ": header: joint column '", joint_columns[k],
+                "' (field ", joint_column_fields[k] + 1, "): with ", n,
+                " joint column", n == 1 ? "" : "s", " they must be j1..j", n));
+      }
+      if (header->joint_fields[number - 1] >= 0) {
+        return absl::InvalidArgumentError(Cat(
+            file_name, ": header: column 'j", number,
+            "' appears twice (fields ", header->joint_fields[number - 1] + 1,
+            " and ", joint_column_fields[k] + 1, "); keep one"));
+      }
+      header->joint_fields[number - 1] = joint_column_fields[k];
+    }
+    return absl::OkStatus();
   }
   if (!has_position) {
     return absl::InvalidArgumentError(
@@ -505,10 +534,11 @@ Directive ParseDirective(std::string_view comment_body) {
 class RowParser {
  public:
   RowParser(std::string_view file_name, const Header& header,
-            double mm_per_unit, ApproachLog* log)
+            double mm_per_unit, double rad_per_joint_unit, ApproachLog* log)
       : file_name_(file_name),
         header_(header),
         mm_per_unit_(mm_per_unit),
+        rad_per_joint_unit_(rad_per_joint_unit),
         log_(log) {}
 
   void ParseRow(std::string_view line, int line_number) {
@@ -617,6 +647,7 @@ class RowParser {
           // A pose number. Columns of other orientation sets are known names
           // but not part of this file's pose: two complete sets are refused
           // at the header, so these are partial extras, ignored.
+          if (header_.orientation == nullptr) break;  // A joint log.
           if (column >= kQw && !InOrientationSet(column)) break;
           switch (ParseNumber(field, &value[column])) {
             case NumberStatus::kOk:
@@ -634,6 +665,10 @@ class RowParser {
           }
         }
       }
+    }
+
+    if (header_.orientation == nullptr) {
+      return ParseJoints(line_number, problem_index, group, role, error);
     }
 
     // The orientation must be a rotation; the proto keeps the file's own
@@ -706,6 +741,44 @@ class RowParser {
         break;
       }
     }
+    FinishPose(line_number, group, role, pose);
+    return true;
+  }
+
+  // The rest of a row of a joint log: j1..jN into the pose's joints, in
+  // radians.
+  bool ParseJoints(int line_number, int problem_index, int group,
+                   v1::PoseRole role, std::string* error) {
+    const size_t n = header_.joint_fields.size();
+    joints_.resize(n);
+    for (size_t k = 0; k < n; ++k) {
+      const std::string_view field = fields_[header_.joint_fields[k]];
+      switch (ParseNumber(field, &joints_[k])) {
+        case NumberStatus::kOk:
+          break;
+        case NumberStatus::kEmpty:
+          *error = Cat("column j", k + 1, ": empty, expected a number");
+          return false;
+        case NumberStatus::kNotANumber:
+          *error = Cat("column j", k + 1, ": '", field, "' is not a number");
+          return false;
+        case NumberStatus::kNotFinite:
+          *error =
+              Cat("column j", k + 1, ": '", field, "' is not a finite number");
+          return false;
+      }
+    }
+    v1::Pose* pose = log_->problems[problem_index].problem.add_poses();
+    google::protobuf::RepeatedField<double>* joints = pose->mutable_joints();
+    joints->Reserve(static_cast<int>(n));
+    for (double value : joints_) joints->Add(value * rad_per_joint_unit_);
+    FinishPose(line_number, group, role, pose);
+    return true;
+  }
+
+  // Group, role, id and source ("FILE:LINE") of a pose.
+  void FinishPose(int line_number, int group, v1::PoseRole role,
+                  v1::Pose* pose) {
     pose->set_group(group);
     pose->set_role(role);
     const std::string_view id = Field(kId);
@@ -719,7 +792,6 @@ class RowParser {
     source->assign(file_name_.data(), file_name_.size());
     source->push_back(':');
     source->append(number, end);
-    return true;
   }
 
   bool InOrientationSet(int column) const {
@@ -730,8 +802,11 @@ class RowParser {
   const std::string_view file_name_;
   const Header& header_;
   const double mm_per_unit_;
+  // Joint values are stored in radians.
+  const double rad_per_joint_unit_;
   ApproachLog* const log_;
   std::vector<std::string_view> fields_;
+  std::vector<double> joints_;
   std::unordered_map<std::string, int> index_;
   std::string key_;
   int last_problem_ = -1;
@@ -843,10 +918,13 @@ class LogParser {
       return status;
     }
     log_.joint_angles_in_rad = angle_unit_ == "rad";
+    log_.joint_count = static_cast<int>(header_.joint_fields.size());
     // The angle unit comment is for joint columns; an Euler or rotation
     // vector set has its unit fixed by the format, and a contradicting
     // comment means the file was not written the way it will be read.
-    const AngleUnit fixed_unit = header_.orientation->angle_unit;
+    const AngleUnit fixed_unit = header_.orientation != nullptr
+                                     ? header_.orientation->angle_unit
+                                     : AngleUnit::kNone;
     if (angle_unit_line_ > 0 && fixed_unit != AngleUnit::kNone &&
         (fixed_unit == AngleUnit::kRadians) != log_.joint_angles_in_rad) {
       return absl::InvalidArgumentError(
@@ -856,8 +934,10 @@ class LogParser {
               " (the angle unit comment is for joint columns)"));
     }
     const double mm_per_unit = length_unit_ == "m" ? 1000.0 : 1.0;
-    rows_ =
-        std::make_unique<RowParser>(file_name_, header_, mm_per_unit, &log_);
+    const double rad_per_joint_unit =
+        log_.joint_angles_in_rad ? 1.0 : M_PI / 180.0;
+    rows_ = std::make_unique<RowParser>(file_name_, header_, mm_per_unit,
+                                        rad_per_joint_unit, &log_);
     return absl::OkStatus();
   }
 

@@ -30,22 +30,29 @@ struct ApproachLog {
   // Number of data rows read (all problems), good and bad.
   int row_count = 0;
   // True after a "# angle unit: rad" comment before the header ("deg" or no
-  // comment: false). It is the unit of joint columns (j1..jN), which are not
-  // read yet; a,b,c and w,p,r are always degrees and rx,ry,rz radians, and a
-  // comment contradicting those refuses the file.
+  // comment: false). It is the unit of the joint columns (j1..jN) in the
+  // file; Pose.joints always holds radians. a,b,c and w,p,r are always
+  // degrees and rx,ry,rz radians, and a comment contradicting those refuses
+  // the file.
   bool joint_angles_in_rad = false;
+  // N for a joint log (columns j1..jN and no complete flange pose), whose
+  // poses carry joints (radians) instead of position and orientation and
+  // need a robot model to be solved; 0 for a pose log.
+  int joint_count = 0;
 };
 
 // Parses a whole log. Returns an INVALID_ARGUMENT status naming the file (and
 // the line or "header") when the file as a whole is refused: not UTF-8 text
-// (or a NUL byte), no header, a header without x,y,z, without a complete
-// orientation set or with two, a duplicated known column, joint columns
-// (j1..jN) without a pose, an unknown or contradicting length / angle unit
-// comment or one after the header, no data rows. Row errors never refuse the
-// file: they go to the row's problem (keyed by the row's robot and tool), at
-// most 20 messages per problem and then one "... and N more bad rows in
-// FILE". Blank lines, comments and rows of only commas are skipped. Pose
-// orientations are stored in the file's own convention, unconverted.
+// (or a NUL byte), no header, a header with neither a flange pose (x,y,z and
+// exactly one complete orientation set) nor joint columns, joint columns
+// other than j1..jN (each once) in a log without a flange pose, a duplicated
+// known column, an unknown or contradicting length / angle unit comment or
+// one after the header, no data rows. Joint columns beside a complete flange
+// pose are not read. Row errors never refuse the file: they go to the row's
+// problem (keyed by the row's robot and tool), at most 20 messages per
+// problem and then one "... and N more bad rows in FILE". Blank lines,
+// comments and rows of only commas are skipped. Pose orientations are stored
+// in the file's own convention, unconverted; joint values in radians.
 absl::StatusOr<ApproachLog> ParseApproachLog(std::string_view text,
                                              std::string_view file_name);
 

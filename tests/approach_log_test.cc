@@ -312,11 +312,76 @@ TEST(ParseApproachLogTest, AngleUnitContradictingTheOrientationIsRefused) {
             "log.csv:1: angle unit 'grad' is not known (use deg or rad)");
 }
 
-TEST(ParseApproachLogTest, JointLogsAreRefusedForNow) {
-  EXPECT_EQ(Refusal("robot,tool,group,j1,j2,j3,j4,j5,j6\n"
-                    "ur5e-1,gripper,0,1,2,3,4,5,6\n"),
-            "log.csv: header: columns j1,j2,j3,j4,j5,j6 are joint angles; "
-            "joint-angle logs need a robot model (not supported yet)");
+TEST(ParseApproachLogTest, JointLogsAreReadInRadians) {
+  const ApproachLog log = Parse(
+      "robot,tool,group,id,j1,j2,j3,j4,j5,j6\n"
+      "ur5e-1,gripper,2,p1,90,-45,180,0,1e1,-360\n");
+  EXPECT_EQ(log.joint_count, 6);
+  EXPECT_FALSE(log.joint_angles_in_rad);
+  ASSERT_EQ(log.problems.size(), 1u);
+  const v1::Pose& pose = log.problems[0].problem.poses(0);
+  ASSERT_EQ(pose.joints_size(), 6);
+  const double deg = M_PI / 180.0;
+  EXPECT_DOUBLE_EQ(pose.joints(0), 90 * deg);
+  EXPECT_DOUBLE_EQ(pose.joints(1), -45 * deg);
+  EXPECT_DOUBLE_EQ(pose.joints(2), M_PI);
+  EXPECT_EQ(pose.joints(3), 0.0);
+  EXPECT_DOUBLE_EQ(pose.joints(4), 10 * deg);
+  EXPECT_DOUBLE_EQ(pose.joints(5), -2 * M_PI);
+  EXPECT_FALSE(pose.has_position());
+  EXPECT_EQ(pose.orientation_case(), v1::Pose::ORIENTATION_NOT_SET);
+  EXPECT_EQ(pose.group(), 2);
+  EXPECT_EQ(pose.id(), "p1");
+  EXPECT_EQ(pose.source(), "log.csv:2");
+  EXPECT_EQ(log.problems[0].problem.robot(), "ur5e-1");
+}
+
+TEST(ParseApproachLogTest, JointAngleUnitRadIsKept) {
+  const ApproachLog log = Parse("# angle unit: rad\nj1,j2\n0.5,-1.25\n");
+  EXPECT_TRUE(log.joint_angles_in_rad);
+  EXPECT_EQ(log.joint_count, 2);
+  const v1::Pose& pose = log.problems.at(0).problem.poses(0);
+  ASSERT_EQ(pose.joints_size(), 2);
+  EXPECT_EQ(pose.joints(0), 0.5);
+  EXPECT_EQ(pose.joints(1), -1.25);
+}
+
+TEST(ParseApproachLogTest, JointColumnsInAnyOrderAndCase) {
+  const ApproachLog log = Parse("J3,j1,J2,tool\n30,10,20,t\n");
+  const v1::Pose& pose = log.problems.at(0).problem.poses(0);
+  ASSERT_EQ(pose.joints_size(), 3);
+  EXPECT_DOUBLE_EQ(pose.joints(0) * 180.0 / M_PI, 10.0);
+  EXPECT_DOUBLE_EQ(pose.joints(1) * 180.0 / M_PI, 20.0);
+  EXPECT_DOUBLE_EQ(pose.joints(2) * 180.0 / M_PI, 30.0);
+}
+
+TEST(ParseApproachLogTest, PoseLogsHaveNoJointCount) {
+  EXPECT_EQ(Parse("x,y,z,qw,qx,qy,qz\n1,2,3,1,0,0,0\n").joint_count, 0);
+}
+
+TEST(ParseApproachLogTest, JointColumnsMustBeOneToN) {
+  EXPECT_EQ(Refusal("j1,j2,j4\n1,2,3\n"),
+            "log.csv: header: joint column 'j4' (field 3): with 3 joint "
+            "columns they must be j1..j3");
+  EXPECT_EQ(Refusal("j0,j1\n1,2\n"),
+            "log.csv: header: joint column 'j0' (field 1): with 2 joint "
+            "columns they must be j1..j2");
+  EXPECT_EQ(Refusal("j1,J1\n1,2\n"),
+            "log.csv: header: column 'j1' appears twice (fields 1 and 2); "
+            "keep one");
+}
+
+TEST(RowErrorTest, JointValuesAreParsedStrictlyNamingTheColumn) {
+  EXPECT_EQ(OneRowError("j1,j2,j3\n1,2,3\n1,nan,3\n"),
+            "log.csv:3: column j2: 'nan' is not a finite number");
+  EXPECT_EQ(OneRowError("j1,j2,j3\n1,2,x\n"),
+            "log.csv:2: column j3: 'x' is not a number");
+  EXPECT_EQ(OneRowError("j1,j2,j3\n# c\n,2,3\n"),
+            "log.csv:3: column j1: empty, expected a number");
+  EXPECT_EQ(OneRowError("j1,j2,j3\n1,2,1e400\n"),
+            "log.csv:2: column j3: '1e400' is not a finite number");
+  EXPECT_EQ(OneRowError("j1,j2,j3\n1,2\n"),
+            "log.csv:2: 2 fields, header has 3");
 }
 
 TEST(ParseApproachLogTest, JointColumnsBesideAPoseAreIgnored) {
@@ -959,10 +1024,12 @@ TEST(DatasetsTest, EveryStoredLogParsesWithoutErrors) {
       {"real/lsqr_pivot_481.csv", {481, 1}},
       {"real/lsqr_pivot_outliers_480.csv", {480, 1}},
       {"real/sks_pivot_1151.csv", {1151, 1}},
+      {"joints/joints_ur5e.csv", {6, 1}},
+      {"joints/joints_kr6.csv", {16, 1}},
   };
   const std::string root = TCPCAL_SHARED_DIR "/datasets/";
   int files = 0;
-  for (const std::string sub : {"", "real/"}) {
+  for (const std::string sub : {"", "real/", "joints/"}) {
     for (const std::string& name : CsvFilesIn(root + sub)) {
       const std::string relative = sub + name;
       SCOPED_TRACE(relative);
@@ -1007,12 +1074,16 @@ TEST(DatasetsTest, MetresAreReadAsMillimetres) {
   EXPECT_EQ(pose.source(), TCPCAL_SHARED_DIR "/datasets/metres.csv:3");
 }
 
-TEST(DatasetsTest, JointLogsAreRefusedUntilRobotModelsAreRead) {
+TEST(DatasetsTest, JointLogsAreReadAsJoints) {
   const absl::StatusOr<ApproachLog> log =
       ReadApproachLog(TCPCAL_SHARED_DIR "/datasets/joints/joints_ur5e.csv");
-  ASSERT_FALSE(log.ok());
-  EXPECT_TRUE(Contains(std::string(log.status().message()),
-                       "joint-angle logs need a robot model"));
+  ASSERT_TRUE(log.ok()) << log.status();
+  EXPECT_EQ(log->joint_count, 6);
+  const v1::Pose& pose = log->problems.at(0).problem.poses(0);
+  ASSERT_EQ(pose.joints_size(), 6);
+  EXPECT_DOUBLE_EQ(pose.joints(0), 157.953483 * M_PI / 180.0);
+  EXPECT_EQ(pose.source(),
+            TCPCAL_SHARED_DIR "/datasets/joints/joints_ur5e.csv:2");
 }
 
 }  // namespace
