@@ -11,6 +11,7 @@
 #include "absl/strings/str_split.h"
 #include "client/approach_log.h"
 #include "client/output.h"
+#include "client/robot_model_file.h"
 #include "server/batch.h"
 #include "server/convert.h"
 
@@ -46,6 +47,13 @@ method (default: multi-approach, several approaches of one pin per group):
                                  (mm per axis) it is a prior for the solve
   --robot NAME --tool NAME       name the problem when there is no FILE
                                  (--cad-tcp alone) or the log has no columns
+joint-angle logs (columns j1..jN instead of a flange pose; degrees, or
+radians after a `# angle unit: rad` line):
+  --robot-model FILE   the robot's kinematic model, a URDF (*.urdf) or a DH
+                       table (*.dh.json, see FORMAT.md); required for joint
+                       logs, not used for logs of flange poses
+  --base-link NAME     URDF: the link of the world frame (default: the root)
+  --flange-link NAME   URDF: the flange link (default: the single leaf link)
 estimation:
   --loss NAME          none | huber | cauchy | soft_l1 | tukey (default cauchy)
   --loss-scale MM      residual norm where the loss starts to down-weight
@@ -75,6 +83,9 @@ struct SolveFlags {
   std::optional<std::vector<double>> cad_tcp;
   std::string robot;
   std::string tool;
+  // Joint-angle logs: the model file and the URDF link names.
+  std::string robot_model;
+  RobotModelFileOptions robot_model_links;
   v1::SolveOptions options;
   bool json = false;
   int threads = 0;
@@ -172,6 +183,12 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
       flags->robot = value;
     } else if (arg == "--tool") {
       flags->tool = value;
+    } else if (arg == "--robot-model") {
+      flags->robot_model = value;
+    } else if (arg == "--base-link") {
+      flags->robot_model_links.base_link = value;
+    } else if (arg == "--flange-link") {
+      flags->robot_model_links.flange_link = value;
     } else if (arg == "--loss") {
       static const std::pair<const char*, v1::Loss> kLosses[] = {
           {"none", v1::LOSS_NONE},       {"huber", v1::LOSS_HUBER},
@@ -236,6 +253,41 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
   if (flags->pin && flags->reference_tcp) {
     *error = "--pin and --reference-tcp are two different methods; give one";
     return false;
+  }
+  if (flags->robot_model.empty() &&
+      (!flags->robot_model_links.base_link.empty() ||
+       !flags->robot_model_links.flange_link.empty())) {
+    *error = "--base-link and --flange-link name links of --robot-model FILE";
+    return false;
+  }
+  return true;
+}
+
+// Joint-angle logs: reads the --robot-model file (at most once, into
+// *model) and gives it to the problems of a joint log. False with *error
+// when the log needs a model that is not given or cannot be read.
+bool AttachRobotModel(const SolveFlags& flags, const std::string& file,
+                      ApproachLog* log, std::optional<v1::RobotModel>* model,
+                      std::string* error) {
+  if (log->joint_count == 0) return true;
+  if (flags.robot_model.empty()) {
+    *error = absl::StrCat(file, ": a joint-angle log (columns j1..j",
+                          log->joint_count,
+                          "); give the robot's model with --robot-model FILE "
+                          "(URDF or DH table)");
+    return false;
+  }
+  if (!model->has_value()) {
+    absl::StatusOr<v1::RobotModel> read =
+        ReadRobotModelFile(flags.robot_model, flags.robot_model_links);
+    if (!read.ok()) {
+      *error = std::string(read.status().message());
+      return false;
+    }
+    *model = *std::move(read);
+  }
+  for (LogProblem& p : log->problems) {
+    *p.problem.mutable_robot_model() = **model;
   }
   return true;
 }
@@ -323,10 +375,16 @@ int RunSolve(const std::vector<std::string>& args, std::ostream& out,
   std::vector<v1::Problem> problems;
   std::vector<std::string> row_errors;
   bool refused = false;
+  std::optional<v1::RobotModel> robot_model;
   for (const std::string& file : flags.files) {
     absl::StatusOr<ApproachLog> log = ReadApproachLog(file);
     if (!log.ok()) {
       err << "tcpcal solve: " << log.status().message() << "\n";
+      refused = true;
+      continue;
+    }
+    if (!AttachRobotModel(flags, file, &*log, &robot_model, &error)) {
+      err << "tcpcal solve: " << error << "\n";
       refused = true;
       continue;
     }
