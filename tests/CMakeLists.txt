@@ -42,3 +42,7 @@ tcpcal_add_test(datasets_test SOURCES datasets_test.cc
   LIBS tcpcal::client tcpcal::engine)
 tcpcal_add_test(cli_test SOURCES cli_test.cc LIBS tcpcal::proto)
 add_dependencies(cli_test tcpcal)
+# Joint-angle logs through the engine edge and the binary.
+tcpcal_add_test(joint_log_test SOURCES joint_log_test.cc
+  LIBS tcpcal::client tcpcal::engine)
+add_dependencies(joint_log_test tcpcal)

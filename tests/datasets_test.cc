@@ -9,14 +9,17 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "client/approach_log.h"
+#include "client/robot_model_file.h"
 #include "server/convert.h"
 
 namespace tcpcal {
@@ -53,13 +56,33 @@ Eigen::Vector3d Vec(const v1::Vector3& v) {
   return Eigen::Vector3d(v.x(), v.y(), v.z());
 }
 
+// The robot model a NAME.args file beside a log names ("--robot-model
+// PATH", relative to the log's folder), or none.
+std::optional<v1::RobotModel> ModelOfArgs(const fs::path& csv) {
+  fs::path args = csv;
+  args.replace_extension(".args");
+  std::ifstream in(args);
+  std::string word;
+  while (in >> word) {
+    if (word != "--robot-model" || !(in >> word)) continue;
+    absl::StatusOr<v1::RobotModel> model =
+        ReadRobotModelFile((csv.parent_path() / word).string());
+    EXPECT_TRUE(model.ok()) << model.status();
+    if (model.ok()) return *model;
+  }
+  return std::nullopt;
+}
+
 std::vector<v1::Result> SolveFile(const fs::path& csv,
                                   const Struct* first_truth) {
   absl::StatusOr<ApproachLog> log = ReadApproachLog(csv.string());
   EXPECT_TRUE(log.ok()) << log.status();
   std::vector<v1::Result> results;
   if (!log.ok()) return results;
+  const std::optional<v1::RobotModel> model = ModelOfArgs(csv);
+  EXPECT_EQ(model.has_value(), log->joint_count > 0) << csv;
   for (LogProblem& p : log->problems) {
+    if (model) *p.problem.mutable_robot_model() = *model;
     EXPECT_TRUE(p.errors.empty()) << csv << ": " << p.errors.front();
     if (first_truth != nullptr &&
         first_truth->fields().count("reference_tcp") > 0) {
@@ -137,14 +160,19 @@ TEST_P(DatasetTest, MatchesTruth) {
   RecordProperty("worst_chi2", std::to_string(worst));
 }
 
+// The logs with truth files, top level and joints/ (joint-angle logs, their
+// robot models named by the .args files).
 std::vector<std::string> DatasetNames() {
   std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(kDatasets)) {
-    const std::string name = entry.path().filename().string();
-    const std::string suffix = ".truth.json";
-    if (name.size() > suffix.size() &&
-        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
-      names.push_back(name.substr(0, name.size() - suffix.size()));
+  for (const std::string sub : {"", "joints/"}) {
+    for (const auto& entry : fs::directory_iterator(kDatasets / sub)) {
+      const std::string name = entry.path().filename().string();
+      const std::string suffix = ".truth.json";
+      if (name.size() > suffix.size() &&
+          name.compare(name.size() - suffix.size(), suffix.size(), suffix) ==
+              0) {
+        names.push_back(sub + name.substr(0, name.size() - suffix.size()));
+      }
     }
   }
   std::sort(names.begin(), names.end());
@@ -153,7 +181,9 @@ std::vector<std::string> DatasetNames() {
 
 INSTANTIATE_TEST_SUITE_P(Shared, DatasetTest, testing::ValuesIn(DatasetNames()),
                          [](const testing::TestParamInfo<std::string>& info) {
-                           return info.param;
+                           std::string name = info.param;
+                           std::replace(name.begin(), name.end(), '/', '_');
+                           return name;
                          });
 
 // The published least-squares answer for the LSQRRecipes recordings.
