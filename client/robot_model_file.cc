@@ -67,18 +67,37 @@ std::mutex& UrdfMutex() {
   return *mutex;
 }
 
-// Line numbers of the <link> and <joint> elements by name, for messages.
-struct UrdfLines {
-  std::map<std::string, int> link;
-  std::map<std::string, int> joint;
-};
+// Line numbers of the <joint> elements by name, for messages. urdfdom keeps
+// none, so the text is parsed again with tinyxml, only when a message needs
+// a line: a model that loads is parsed once.
+class UrdfLines {
+ public:
+  UrdfLines(const std::string& file, const std::string& text)
+      : file_(file), text_(text) {}
 
-// "FILE:LINE" of a joint or link, or "FILE" when unknown.
-std::string Where(const std::string& file, const std::map<std::string, int>& m,
-                  const std::string& name) {
-  auto it = m.find(name);
-  return it == m.end() ? file : absl::StrCat(file, ":", it->second);
-}
+  // "FILE:LINE" of the joint, or "FILE" when unknown.
+  std::string OfJoint(const std::string& name) {
+    if (!parsed_) {
+      parsed_ = true;
+      TiXmlDocument doc;
+      doc.Parse(text_.c_str());
+      const TiXmlElement* robot = doc.FirstChildElement("robot");
+      for (const TiXmlElement* e =
+               robot != nullptr ? robot->FirstChildElement("joint") : nullptr;
+           e != nullptr; e = e->NextSiblingElement("joint")) {
+        if (const char* joint = e->Attribute("name")) joint_[joint] = e->Row();
+      }
+    }
+    auto it = joint_.find(name);
+    return it == joint_.end() ? file_ : absl::StrCat(file_, ":", it->second);
+  }
+
+ private:
+  const std::string& file_;
+  const std::string& text_;
+  bool parsed_ = false;
+  std::map<std::string, int> joint_;
+};
 
 const char* JointTypeName(int type) {
   switch (type) {
@@ -127,7 +146,7 @@ void LeavesBelow(const urdf::Link& link, std::vector<std::string>* leaves) {
 
 absl::StatusOr<v1::RobotModel> ChainOfUrdf(const urdf::ModelInterface& urdf,
                                            const std::string& file,
-                                           const UrdfLines& lines,
+                                           UrdfLines* lines,
                                            const RobotModelFileOptions& opt) {
   const urdf::LinkConstSharedPtr root = urdf.getRoot();
   if (root == nullptr) return Invalid(file, "URDF without a root link");
@@ -185,13 +204,14 @@ absl::StatusOr<v1::RobotModel> ChainOfUrdf(const urdf::ModelInterface& urdf,
   Motion pending;  // Fixed transforms since the last revolute joint.
   for (auto it = path.rbegin(); it != path.rend(); ++it) {
     const urdf::Joint& joint = **it;
-    const std::string where = Where(file, lines.joint, joint.name);
+    auto joint_where = [&] { return lines->OfJoint(joint.name); };
     const std::string label = absl::StrCat("joint '", joint.name, "'");
     if (joint.mimic != nullptr) {
       return Invalid(
-          where, absl::StrCat(label, " mimics joint '", joint.mimic->joint_name,
-                              "'; mimic joints are not supported "
-                              "(give couplings instead)"));
+          joint_where(),
+          absl::StrCat(label, " mimics joint '", joint.mimic->joint_name,
+                       "'; mimic joints are not supported "
+                       "(give couplings instead)"));
     }
     const Motion origin = FromUrdfPose(joint.parent_to_joint_origin_transform);
     if (joint.type == urdf::Joint::FIXED) {
@@ -200,14 +220,15 @@ absl::StatusOr<v1::RobotModel> ChainOfUrdf(const urdf::ModelInterface& urdf,
     }
     if (joint.type != urdf::Joint::REVOLUTE &&
         joint.type != urdf::Joint::CONTINUOUS) {
-      return Invalid(where,
+      return Invalid(joint_where(),
                      absl::StrCat(label, " is ", JointTypeName(joint.type),
                                   "; only revolute, continuous and fixed "
                                   "joints are supported"));
     }
     const Eigen::Vector3d axis(joint.axis.x, joint.axis.y, joint.axis.z);
     if (!axis.allFinite() || axis.norm() < 1e-9) {
-      return Invalid(where, absl::StrCat(label, ": axis is not a direction"));
+      return Invalid(joint_where(),
+                     absl::StrCat(label, ": axis is not a direction"));
     }
     v1::RobotJoint* out = model.add_joints();
     out->set_name(joint.name);
@@ -220,18 +241,19 @@ absl::StatusOr<v1::RobotModel> ChainOfUrdf(const urdf::ModelInterface& urdf,
     out->set_axis_z(unit.z());
     if (joint.type == urdf::Joint::REVOLUTE) {
       if (joint.limits == nullptr) {
-        return Invalid(where, absl::StrCat(label,
-                                           " is revolute without limits"
-                                           " (make it continuous)"));
+        return Invalid(joint_where(), absl::StrCat(label,
+                                                   " is revolute without limits"
+                                                   " (make it continuous)"));
       }
       const double lower = joint.limits->lower;
       const double upper = joint.limits->upper;
       if (!std::isfinite(lower) || !std::isfinite(upper) || !(lower < upper)) {
         return Invalid(
-            where, absl::StrCat(label, " is revolute with limits [", lower,
-                                ", ", upper,
-                                "] rad, not an interval (give lower < upper, "
-                                "or make the joint continuous)"));
+            joint_where(),
+            absl::StrCat(label, " is revolute with limits [", lower, ", ",
+                         upper,
+                         "] rad, not an interval (give lower < upper, "
+                         "or make the joint continuous)"));
       }
       out->mutable_limits()->set_lower_rad(lower);
       out->mutable_limits()->set_upper_rad(upper);
@@ -276,26 +298,6 @@ absl::StatusOr<v1::RobotModel> ParseUrdfModel(
     const RobotModelFileOptions& options) {
   const std::string file(file_name);
   const std::string text(xml);
-  // tinyxml first (urdfdom parses with it too), for line numbers.
-  TiXmlDocument doc;
-  doc.Parse(text.c_str());
-  if (doc.Error()) {
-    return Invalid(absl::StrCat(file, ":", doc.ErrorRow(), ":", doc.ErrorCol()),
-                   absl::StrCat("not valid XML: ", doc.ErrorDesc()));
-  }
-  UrdfLines lines;
-  if (const TiXmlElement* robot = doc.FirstChildElement("robot")) {
-    for (const TiXmlElement* e = robot->FirstChildElement(); e != nullptr;
-         e = e->NextSiblingElement()) {
-      const char* name = e->Attribute("name");
-      if (name == nullptr) continue;
-      if (e->ValueStr() == "joint") lines.joint[name] = e->Row();
-      if (e->ValueStr() == "link") lines.link[name] = e->Row();
-    }
-  } else {
-    return Invalid(file, "not a URDF file (no <robot> element)");
-  }
-
   urdf::ModelInterfaceSharedPtr urdf;
   UrdfMessages messages;
   std::string exception;
@@ -310,6 +312,18 @@ absl::StatusOr<v1::RobotModel> ParseUrdfModel(
     console_bridge::restorePreviousOutputHandler();
   }
   if (urdf == nullptr) {
+    // XML errors with their line and column, from tinyxml (urdfdom's own
+    // message has neither).
+    TiXmlDocument doc;
+    doc.Parse(text.c_str());
+    if (doc.Error()) {
+      return Invalid(
+          absl::StrCat(file, ":", doc.ErrorRow(), ":", doc.ErrorCol()),
+          absl::StrCat("not valid XML: ", doc.ErrorDesc()));
+    }
+    if (doc.FirstChildElement("robot") == nullptr) {
+      return Invalid(file, "not a URDF file (no <robot> element)");
+    }
     std::vector<std::string> why = messages.messages();
     if (!exception.empty()) why.push_back(exception);
     return Invalid(file, absl::StrCat("not a valid URDF: ",
@@ -317,7 +331,8 @@ absl::StatusOr<v1::RobotModel> ParseUrdfModel(
                                                                 "refused it")
                                                   : absl::StrJoin(why, "; ")));
   }
-  return ChainOfUrdf(*urdf, file, lines, options);
+  UrdfLines lines(file, text);
+  return ChainOfUrdf(*urdf, file, &lines, options);
 }
 
 absl::StatusOr<v1::RobotModel> DhTableToRobotModel(const v1::DhTable& table,
