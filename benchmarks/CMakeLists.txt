@@ -6,6 +6,7 @@
 # time.
 add_executable(tcpcal_benchmarks
   solver_benchmark.cc
+  kinematics_benchmark.cc
 )
 target_link_libraries(tcpcal_benchmarks PRIVATE
   tcpcal::solver
