@@ -48,7 +48,8 @@ struct ApproachLog {
 // other than j1..jN (each once) in a log without a flange pose, a duplicated
 // known column, an unknown or contradicting length / angle unit comment or
 // one after the header, no data rows. Joint columns beside a complete flange
-// pose are not read. Row errors never refuse the file: they go to the row's
+// pose are not read, nor pose columns short of a complete pose in a joint
+// log. Row errors never refuse the file: they go to the row's
 // problem (keyed by the row's robot and tool), at most 20 messages per
 // problem and then one "... and N more bad rows in FILE". Blank lines,
 // comments and rows of only commas are skipped. Pose orientations are stored

@@ -21,7 +21,7 @@ namespace tcpcal {
 // Poses given as joints are turned into flange poses with the problem's
 // robot_model (forward kinematics), after checking the joint count against
 // the model, that every value is finite and within the model's limits, e.g.
-// "poses[3].joints[2]: 200 deg (3.49 rad) is outside the limits [-170, 170]
+// "poses[3].joints[2]: 200 deg (3.49066 rad) is outside the limits [-170, 170]
 // deg of joint 3 ('joint_3') (joints.csv:5)". A robot_model_name without a
 // robot_model is refused: names are resolved by the server before this.
 absl::Status FromProto(const v1::Problem& proto, Problem* problem,

@@ -46,3 +46,10 @@ add_dependencies(cli_test tcpcal)
 tcpcal_add_test(joint_log_test SOURCES joint_log_test.cc
   LIBS tcpcal::client tcpcal::engine)
 add_dependencies(joint_log_test tcpcal)
+
+# The shared yardstick on the joint-angle datasets (their robot models come
+# from the .args files beside the logs).
+add_test(NAME check_datasets_joints
+  COMMAND /usr/bin/python3 ${TCPCAL_SHARED_DIR}/tools/check_datasets.py
+          $<TARGET_FILE:tcpcal> -- ${TCPCAL_SHARED_DIR}/datasets/joints)
+set_tests_properties(check_datasets_joints PROPERTIES TIMEOUT 120)
