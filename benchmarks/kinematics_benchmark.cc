@@ -21,6 +21,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "client/approach_log.h"
@@ -122,10 +123,19 @@ struct LogPair {
 };
 
 bool MakeLogs(int problems, LogPair* logs, std::string* error) {
-  const fs::path dir =
-      fs::temp_directory_path() /
-      ("tcpcal_kinematics_benchmark_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  // A scratch folder, removed at exit.
+  struct Folder {
+    fs::path path =
+        fs::temp_directory_path() /
+        ("tcpcal_kinematics_benchmark_" + std::to_string(::getpid()));
+    Folder() { fs::create_directories(path); }
+    ~Folder() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  };
+  static Folder folder;
+  const fs::path& dir = folder.path;
   logs->joint_log = (dir / ("joints_" + std::to_string(problems) + ".csv"));
   logs->pose_log = (dir / ("poses_" + std::to_string(problems) + ".csv"));
   if (fs::exists(logs->joint_log) && fs::exists(logs->pose_log)) return true;

@@ -17,6 +17,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <system_error>
 
 #include "absl/strings/str_cat.h"
 #include "client/approach_log.h"
@@ -44,12 +45,19 @@ std::string Slurp(const fs::path& path) {
   return s.str();
 }
 
-// A scratch folder for this test binary's files.
+// A scratch folder for this test binary's files, removed at exit.
 fs::path Scratch() {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("tcpcal_joint_log_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir;
+  struct Folder {
+    fs::path path = fs::temp_directory_path() /
+                    ("tcpcal_joint_log_test_" + std::to_string(::getpid()));
+    Folder() { fs::create_directories(path); }
+    ~Folder() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  };
+  static Folder folder;
+  return folder.path;
 }
 
 fs::path WriteFile(const std::string& name, const std::string& text) {
