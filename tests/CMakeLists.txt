@@ -28,10 +28,15 @@ tcpcal_add_test(calibration_test SOURCES calibration_test.cc
   LIBS tcpcal::solver tcpcal::testing Ceres::ceres)
 tcpcal_add_test(monte_carlo_test SOURCES monte_carlo_test.cc
   LIBS tcpcal::solver tcpcal::testing)
+# Forward kinematics, checked through the model files and the engine edge.
+tcpcal_add_test(kinematics_test SOURCES kinematics_test.cc
+  LIBS tcpcal::solver tcpcal::client tcpcal::engine)
 
 # Ingest, engine edge and CLI.
 tcpcal_add_test(approach_log_test SOURCES approach_log_test.cc
   LIBS tcpcal::client)
+tcpcal_add_test(robot_model_file_test SOURCES robot_model_file_test.cc
+  LIBS tcpcal::client tcpcal::engine)
 tcpcal_add_test(engine_test SOURCES engine_test.cc LIBS tcpcal::engine)
 tcpcal_add_test(datasets_test SOURCES datasets_test.cc
   LIBS tcpcal::client tcpcal::engine)
@@ -66,3 +71,24 @@ add_test(NAME python_client_test
           --server $<TARGET_FILE:tcpcal_server>
           --datasets ${TCPCAL_SHARED_DIR}/datasets)
 set_tests_properties(python_client_test PROPERTIES TIMEOUT 120)
+
+# Joint-angle logs through the engine edge and the binary.
+tcpcal_add_test(joint_log_test SOURCES joint_log_test.cc
+  LIBS tcpcal::client tcpcal::engine)
+add_dependencies(joint_log_test tcpcal)
+
+# The shared yardsticks (../shared/tools) on the CLI: every dataset within its
+# truth's bound, every malformed input answered as bad/EXPECTED.md says. The
+# joint-angle datasets get their robot models from the .args files beside the
+# logs; check_datasets.py does not look into subfolders, hence two runs.
+add_test(NAME check_datasets
+  COMMAND /usr/bin/python3 ${TCPCAL_SHARED_DIR}/tools/check_datasets.py
+          $<TARGET_FILE:tcpcal> -- ${TCPCAL_SHARED_DIR}/datasets)
+add_test(NAME check_datasets_joints
+  COMMAND /usr/bin/python3 ${TCPCAL_SHARED_DIR}/tools/check_datasets.py
+          $<TARGET_FILE:tcpcal> -- ${TCPCAL_SHARED_DIR}/datasets/joints)
+add_test(NAME check_bad_inputs
+  COMMAND /usr/bin/python3 ${TCPCAL_SHARED_DIR}/tools/check_bad_inputs.py
+          $<TARGET_FILE:tcpcal> -- ${TCPCAL_SHARED_DIR}/datasets/bad)
+set_tests_properties(check_datasets check_datasets_joints check_bad_inputs
+  PROPERTIES TIMEOUT 300)
