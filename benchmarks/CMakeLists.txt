@@ -23,3 +23,9 @@ add_test(NAME tcpcal_benchmarks_smoke
           --benchmark_min_time=0.01)
 set_tests_properties(tcpcal_benchmarks_smoke PROPERTIES
   LABELS "benchmark;smoke" TIMEOUT 60)
+
+# The SQLite store: Get throughput and latency beside concurrent saves, with
+# and without the separate reader connection. By hand only:
+#   build/benchmarks/tcpcal_store_benchmark [DIR] [SECONDS]
+add_executable(tcpcal_store_benchmark store_benchmark.cc)
+target_link_libraries(tcpcal_store_benchmark PRIVATE tcpcal::store Threads::Threads)
