@@ -738,6 +738,13 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> OpenSqliteStore(
   if (path.empty()) {
     return absl::InvalidArgumentError("database path: empty");
   }
+  // Connections are opened with SQLITE_OPEN_NOMUTEX and guarded by our own
+  // mutexes, which needs a library built for multi-threaded use.
+  if (sqlite3_threadsafe() == 0) {
+    return absl::FailedPreconditionError(
+        "the SQLite library was built without thread support "
+        "(SQLITE_THREADSAFE=0)");
+  }
   std::error_code ec;
   const fs::path parent = fs::path(path).parent_path();
   if (!parent.empty()) {

@@ -3,7 +3,9 @@
 // from two stores on one file, migrations, and refused input.
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sqlite3.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -573,6 +575,64 @@ TEST_F(StoreTest, TwoStoresOnOneFileLoseNothing) {
   ASSERT_TRUE(b->Close().ok());
   RawDb raw(path_);
   EXPECT_EQ(raw.Query("PRAGMA integrity_check"), "ok");
+}
+
+// A process killed (SIGKILL, no close) in the middle of saving: every save
+// it acknowledged is in the file afterwards and the file is intact. The
+// child reports each acknowledged revision through a pipe after Save
+// returned; the parent kills it after a few acknowledgements.
+TEST_F(StoreTest, KilledWriterLosesNoAcknowledgedSave) {
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {  // child: no gtest assertions here
+    close(fds[0]);
+    absl::StatusOr<std::unique_ptr<SqliteStore>> store = OpenSqliteStore(path_);
+    if (!store.ok()) _exit(2);
+    for (int i = 0; i < 100000; ++i) {
+      absl::StatusOr<v1::ToolRecord> s =
+          (*store)->Save(Record("r1", "t", i, 0, 1), {});
+      if (!s.ok()) _exit(3);
+      const int64_t revision = s->revision();
+      if (write(fds[1], &revision, sizeof revision) != sizeof revision) {
+        _exit(4);
+      }
+    }
+    _exit(5);  // never killed: the parent will notice
+  }
+  close(fds[1]);
+  std::vector<int64_t> acknowledged;
+  int64_t revision = 0;
+  while (read(fds[0], &revision, sizeof revision) == sizeof revision) {
+    acknowledged.push_back(revision);
+    if (acknowledged.size() == 25) kill(pid, SIGKILL);
+  }
+  close(fds[0]);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+      << "child status " << status;
+  ASSERT_GE(acknowledged.size(), 25u);
+  EXPECT_EQ(acknowledged, OneTo(acknowledged.size()));
+
+  {
+    RawDb raw(path_);
+    EXPECT_EQ(raw.Query("PRAGMA integrity_check"), "ok");
+  }
+  auto store = Open();
+  ASSERT_TRUE(store != nullptr);
+  absl::StatusOr<std::vector<v1::ToolRecord>> history =
+      store->History("r1", "t");
+  ASSERT_TRUE(history.ok()) << history.status();
+  // Every acknowledged save is there; at most one more (committed, killed
+  // before it could report).
+  ASSERT_GE(history->size(), acknowledged.size());
+  EXPECT_LE(history->size(), acknowledged.size() + 1);
+  EXPECT_EQ(Revisions(*history), OneTo(history->size()));
+  for (size_t i = 0; i < acknowledged.size(); ++i) {
+    EXPECT_EQ((*history)[i].tcp().x(), static_cast<double>(i));
+  }
 }
 
 // Several stores opening one fresh file at the same moment (two servers
