@@ -789,15 +789,19 @@ TEST_F(StoreTest, UnopenablePathsGiveClearErrors) {
             absl::StatusCode::kInvalidArgument);
 }
 
-TEST_F(StoreTest, ReadOnlyDirectoryGivesSqlitesMessage) {
-  if (geteuid() == 0) GTEST_SKIP() << "root ignores permissions";
+// A file SQLite cannot create: in a read-only directory, or (as root, who
+// ignores permissions) in /proc. The message is SQLite's, with the path.
+TEST_F(StoreTest, UncreatableFileGivesSqlitesMessage) {
   const fs::path ro = dir_ / "ro";
   fs::create_directories(ro);
   fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
-  const std::string path = (ro / "tools.db").string();
+  const std::string path = geteuid() == 0 ? "/proc/tcpcal_store_test_" +
+                                                std::to_string(getpid()) + ".db"
+                                          : (ro / "tools.db").string();
   absl::StatusOr<std::unique_ptr<SqliteStore>> store = OpenSqliteStore(path);
   fs::permissions(ro, fs::perms::owner_all);
   ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_NE(store.status().message().find(path), std::string::npos)
       << store.status();
   EXPECT_NE(store.status().message().find("unable to open database file"),
