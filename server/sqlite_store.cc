@@ -179,6 +179,10 @@ class SqliteStore::Connection {
   // The cached statement for sql (a string constant: the cache is keyed by
   // its address), prepared on first use.
   absl::StatusOr<sqlite3_stmt*> Prepare(const char* sql) {
+    if (db_ == nullptr) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("database ", Quoted(path_), ": the store is closed"));
+    }
     auto it = statements_.find(sql);
     if (it != statements_.end()) return it->second;
     sqlite3_stmt* stmt = nullptr;
@@ -298,7 +302,9 @@ class Transaction {
     status_ = Query(c_, "BEGIN IMMEDIATE").Run();
   }
   ~Transaction() {
-    if (!sqlite3_get_autocommit(c_.db())) (void)Query(c_, "ROLLBACK").Run();
+    if (c_.db() != nullptr && !sqlite3_get_autocommit(c_.db())) {
+      (void)Query(c_, "ROLLBACK").Run();
+    }
   }
   const absl::Status& status() const { return status_; }
   absl::Status Commit() { return Query(c_, "COMMIT").Run(); }
@@ -464,21 +470,17 @@ SqliteStore::SqliteStore(std::string path, std::unique_ptr<Connection> writer,
 SqliteStore::~SqliteStore() { (void)Close(); }
 
 absl::Status SqliteStore::Close() {
+  // The Connection objects stay, closed, so that a call after Close fails
+  // with FAILED_PRECONDITION instead of touching freed memory.
   absl::Status status;
-  if (reader_) {
-    status.Update(reader_->Close());
-    reader_.reset();
+  if (reader_) status.Update(reader_->Close());
+  if (writer_->db() != nullptr) {
+    // Copy what the WAL holds into the database without waiting for other
+    // connections; the last connection to close also removes the WAL.
+    sqlite3_wal_checkpoint_v2(writer_->db(), nullptr, SQLITE_CHECKPOINT_PASSIVE,
+                              nullptr, nullptr);
   }
-  if (writer_) {
-    if (writer_->db() != nullptr) {
-      // Copy what the WAL holds into the database without waiting for other
-      // connections; the last connection to close also removes the WAL.
-      sqlite3_wal_checkpoint_v2(writer_->db(), nullptr,
-                                SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
-    }
-    status.Update(writer_->Close());
-    writer_.reset();
-  }
+  status.Update(writer_->Close());
   return status;
 }
 

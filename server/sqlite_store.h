@@ -50,8 +50,9 @@ class SqliteStore : public ToolStore, public RobotModelStore {
   SqliteStore& operator=(const SqliteStore&) = delete;
 
   // Finalizes the cached statements, checkpoints the WAL (passively: it does
-  // not wait for other connections) and closes the connections. Idempotent;
-  // no other method may be called after it, nor concurrently with it.
+  // not wait for other connections) and closes the connections. Idempotent.
+  // Later calls fail with FAILED_PRECONDITION; it must not run concurrently
+  // with other calls (stop the callers first).
   absl::Status Close();
 
   const std::string& path() const { return path_; }

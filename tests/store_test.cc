@@ -282,6 +282,24 @@ TEST_F(StoreTest, DestructorClosesCleanly) {
   EXPECT_EQ(raw.Query("PRAGMA journal_mode"), "wal");  // persistent
 }
 
+TEST_F(StoreTest, CallsAfterCloseFailCleanly) {
+  auto store = Open();
+  ASSERT_TRUE(store->Save(Record("r1", "t", 1, 2, 3), {}).ok());
+  ASSERT_TRUE(store->Close().ok());
+  ASSERT_TRUE(store->Close().ok());  // idempotent
+  for (const absl::Status& status :
+       {store->Save(Record("r1", "t", 1, 2, 3), {}).status(),
+        store->Get("r1", "t").status(), store->List("").status(),
+        store->History("r1", "t").status(),
+        store->Delete("r1", "t", "", "").status(),
+        store->SaveModel("m", "m", "").status(), store->GetModel("m").status(),
+        store->ListModels().status()}) {
+    EXPECT_EQ(status.code(), absl::StatusCode::kFailedPrecondition) << status;
+    EXPECT_NE(status.message().find("the store is closed"), std::string::npos)
+        << status;
+  }
+}
+
 // --- History and deletion -------------------------------------------------
 
 TEST_F(StoreTest, HistoryKeepsEveryRecordInOrderWithDeletions) {
