@@ -18,7 +18,8 @@ namespace tcpcal {
 // off. The defaults: 1 mm is well above the repeatability of a good TCP
 // calibration (typically 0.1-0.3 mm) and below what a bent tool shows; 5
 // combined standard deviations is far outside what noise alone produces
-// (chance of about 6e-7 per direction for Gaussian errors), so a flagged
+// (for Gaussian errors with an isotropic covariance, sigmas is chi-distributed
+// with 3 degrees of freedom: P(sigmas > 5) is about 1.5e-5), so a flagged
 // drift is a real change of the tool, not of the measurement.
 struct DriftLimitValues {
   double max_mm = 1.0;
