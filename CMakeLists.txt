@@ -36,6 +36,8 @@ add_subdirectory(proto)
 add_subdirectory(solver)
 add_subdirectory(server)
 add_subdirectory(client)
+# The synthetic generator (tcpcal::testing): tests and tcpcal-bench use it.
+add_subdirectory(tests/support)
 if(TCPCAL_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -1,12 +1,8 @@
 include(GoogleTest)
 
-# Test support: synthetic approach logs with known ground truth.
-add_library(tcpcal_testing
-  support/synthetic.cc
-)
-add_library(tcpcal::testing ALIAS tcpcal_testing)
-target_include_directories(tcpcal_testing PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tcpcal_testing PUBLIC tcpcal::solver)
+# Test support (tcpcal::testing, synthetic approach logs with known ground
+# truth) is defined in support/CMakeLists.txt, added from the top level so that
+# it is built even without the tests.
 
 # tcpcal_add_test(NAME SOURCES... LIBS ...): one gtest binary, its tests
 # registered with ctest one by one. Tests find the shared datasets through

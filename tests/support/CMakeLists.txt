@@ -1,0 +1,9 @@
+# The seeded synthetic generator with ground truth (tcpcal::testing). Built
+# whatever TCPCAL_BUILD_TESTS says: the tests use it, and so does
+# tcpcal-bench (benchmarks/), which must build with -DTCPCAL_BUILD_TESTS=OFF.
+add_library(tcpcal_testing
+  synthetic.cc
+)
+add_library(tcpcal::testing ALIAS tcpcal_testing)
+target_include_directories(tcpcal_testing PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tcpcal_testing PUBLIC tcpcal::solver)
