@@ -23,3 +23,39 @@ add_test(NAME tcpcal_benchmarks_smoke
           --benchmark_min_time=0.01)
 set_tests_properties(tcpcal_benchmarks_smoke PROPERTIES
   LABELS "benchmark;smoke" TIMEOUT 60)
+
+# tcpcal-bench: accuracy on stored datasets, Monte Carlo sweeps, generated
+# datasets and speed, each written as JSON, Markdown and SVG (README.md,
+# "Benchmarks"). Built with or without the tests.
+add_executable(tcpcal_bench
+  bench/bench_main.cc
+  bench/accuracy.cc
+  bench/estimators.cc
+  bench/flags.cc
+  bench/generate.cc
+  bench/json.cc
+  bench/report.cc
+  bench/speed.cc
+  bench/svg_plot.cc
+  bench/sweep.cc
+)
+set_target_properties(tcpcal_bench PROPERTIES OUTPUT_NAME tcpcal-bench)
+target_link_libraries(tcpcal_bench PRIVATE
+  tcpcal::solver
+  tcpcal::engine
+  tcpcal::client
+  tcpcal::testing
+)
+
+# Smoke test: every subcommand on small inputs (seconds), the JSON parsed
+# strictly (no NaN / Infinity), key figures present and finite, every SVG
+# parsed as XML. No timing assertions.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME tcpcal_bench_smoke
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/bench_smoke.py
+            $<TARGET_FILE:tcpcal_bench> ${CMAKE_CURRENT_BINARY_DIR}/bench_smoke
+            ${TCPCAL_SHARED_DIR}/datasets)
+  set_tests_properties(tcpcal_bench_smoke PROPERTIES
+    LABELS "benchmark;smoke" TIMEOUT 120)
+endif()

@@ -1,0 +1,36 @@
+// tcpcal-bench's subcommands. Each takes its arguments (after the
+// subcommand's name), parses its own flags, writes its report into --out DIR
+// (report.h) and returns the process exit status: 0 done, 1 done but
+// something the report names went wrong (e.g. a file that failed to parse,
+// an estimator off its expected status), 2 bad usage.
+//
+// The seam for `load --server HOST:PORT`: implement
+//   int RunLoad(const std::vector<std::string>& args);
+// in its own file (e.g. benchmarks/bench/load.cc, linking the gRPC client
+// library), fill a Report (subcommand "load") and call WriteReport, then add
+// one row to kSubcommands in bench_main.cc and the file to tcpcal_bench's
+// sources. Nothing else in the harness needs to change.
+#ifndef TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
+#define TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
+
+#include <string>
+#include <vector>
+
+namespace tcpcal::bench {
+
+using SubcommandFn = int (*)(const std::vector<std::string>& args);
+
+struct Subcommand {
+  const char* name;
+  const char* summary;  // one line for the top-level --help
+  SubcommandFn run;
+};
+
+int RunAccuracy(const std::vector<std::string>& args);
+int RunSweep(const std::vector<std::string>& args);
+int RunGenerate(const std::vector<std::string>& args);
+int RunSpeed(const std::vector<std::string>& args);
+
+}  // namespace tcpcal::bench
+
+#endif  // TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
