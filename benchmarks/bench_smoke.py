@@ -1,0 +1,188 @@
+#!/usr/bin/env python3
+"""Smoke test of tcpcal-bench: runs every subcommand on small inputs and checks
+what it wrote. JSON is parsed strictly (NaN / Infinity are refused: the writer
+must turn non-finite numbers into null), key figures must be present and
+finite, every SVG must parse as XML with an <svg> root and drawn series, every
+Markdown summary must exist. No timing assertions.
+
+usage: bench_smoke.py TCPCAL_BENCH OUT_DIR SHARED_DATASETS_DIR
+"""
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+SVG = "{http://www.w3.org/2000/svg}"
+ESTIMATORS = ["closed_form", "pairwise_avg", "pivot_ls", "huber", "cauchy",
+              "soft_l1", "tukey"]
+failures = []
+
+
+def check(condition, message):
+    if not condition:
+        failures.append(message)
+        print("FAIL:", message)
+
+
+def run(args, expect=0):
+    p = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                       text=True, timeout=100)
+    check(p.returncode == expect,
+          f"{' '.join(args[1:])}: exit {p.returncode}, expected {expect}\n"
+          f"{p.stderr[-2000:]}")
+    return p
+
+
+def refuse_constant(name):
+    raise ValueError(f"non-JSON constant {name}")
+
+
+def load_json(path):
+    with open(path, encoding="utf-8") as f:
+        return json.load(f, parse_constant=refuse_constant)
+
+
+def finite(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and \
+        math.isfinite(x)
+
+
+def check_outputs(directory, subcommand, min_svgs):
+    doc = None
+    path = os.path.join(directory, subcommand + ".json")
+    try:
+        doc = load_json(path)
+    except (OSError, ValueError) as e:
+        check(False, f"{path}: {e}")
+    md = os.path.join(directory, subcommand + ".md")
+    check(os.path.isfile(md) and os.path.getsize(md) > 100,
+          f"{md} missing or empty")
+    svgs = sorted(f for f in os.listdir(directory) if f.endswith(".svg"))
+    check(len(svgs) >= min_svgs,
+          f"{directory}: {len(svgs)} SVGs, expected >= {min_svgs}")
+    for name in svgs:
+        try:
+            root = ET.parse(os.path.join(directory, name)).getroot()
+        except ET.ParseError as e:
+            check(False, f"{name}: not well-formed XML: {e}")
+            continue
+        check(root.tag == SVG + "svg", f"{name}: root is {root.tag}")
+        check(len(root.findall(f".//{SVG}polyline")) > 0,
+              f"{name}: no series drawn")
+        check(len(root.findall(f".//{SVG}text")) > 5,
+              f"{name}: no axis labels or legend")
+    return doc
+
+
+def main():
+    bench, out, datasets = sys.argv[1:4]
+    shutil.rmtree(out, ignore_errors=True)
+    os.makedirs(out)
+
+    # Usage and help.
+    p = run([bench, "--help"])
+    for sub in ["accuracy", "sweep", "generate", "speed"]:
+        check(sub in p.stdout, f"--help does not list {sub}")
+        q = run([bench, sub, "--help"])
+        check("--out" in q.stdout, f"{sub} --help does not list --out")
+    run([bench, "no_such_subcommand"], expect=2)
+    run([bench, "sweep", "--no_such_flag=1"], expect=2)
+    run([bench, "sweep", "--trials=0"], expect=2)
+
+    # generate: a small dataset with planted outliers, plus a broken log.
+    gen = os.path.join(out, "gen")
+    run([bench, "generate", "--out", gen, "--name", "smoke", "--problems",
+         "3", "--poses", "16", "--sigma", "0.1", "--outlier_fraction", "0.2",
+         "--seed", "7"])
+    doc = check_outputs(gen, "generate", 0)
+    if doc:
+        check(doc["summary"]["problems"] == 3, "generate: problems")
+        check(finite(doc["summary"]["crlb_tcp_rms_mm"]), "generate: CRLB")
+    truth = load_json(os.path.join(gen, "smoke.truth.json"))
+    check(len(truth["problems"]) == 3, "generate: truth problems")
+    with open(os.path.join(gen, "broken.csv"), "w") as f:
+        f.write("x,y,z,qw,qx,qy\n1,2,3,1,0,0\n")
+
+    # accuracy on the generated logs, a shared one and a real recording.
+    acc = os.path.join(out, "acc")
+    run([bench, "accuracy", "--out", acc, gen,
+         os.path.join(datasets, "four_point.csv"),
+         os.path.join(datasets, "real", "lsqr_pivot_481.csv")])
+    doc = check_outputs(acc, "accuracy", 2)
+    if doc:
+        d = doc["datasets"]
+        check("error" in d.get("broken.csv", {}), "broken.csv not reported")
+        g = d.get("smoke.csv", {}).get("estimators", {})
+        for e in ESTIMATORS:
+            r = g.get(e, {})
+            check(r.get("status_ok") == 3, f"smoke.csv {e}: status_ok")
+            check(r.get("as_expected") == 3, f"smoke.csv {e}: as_expected")
+            for key in ["rms_error_mm", "error_over_crlb", "chi2_crlb_mean",
+                        "seconds_total"]:
+                check(finite(r.get(key)), f"smoke.csv {e}: {key} not finite")
+            check(len(r.get("per_problem", [])) == 3,
+                  f"smoke.csv {e}: per_problem")
+        for e in ["huber", "cauchy", "soft_l1", "tukey"]:
+            r = g.get(e, {})
+            check(r.get("outliers_missed") == 0, f"smoke.csv {e}: missed")
+            check(finite(r.get("error_over_crlb")) and
+                  r["error_over_crlb"] < 5, f"smoke.csv {e}: error/CRLB")
+        f = d.get("four_point.csv", {}).get("estimators", {})
+        check(f.get("cauchy", {}).get("as_expected") == 1, "four_point")
+        real = d.get("lsqr_pivot_481.csv", {}).get("estimators", {})
+        dp = real.get("pivot_ls", {}).get("delta_published_mm")
+        check(finite(dp) and dp < 0.01,
+              f"lsqr_pivot_481: pivot_ls vs published {dp}")
+        check(doc["summary"]["files_failed"] == 1, "files_failed")
+
+    # sweep: every sweep, few points, few draws.
+    sw = os.path.join(out, "sweep")
+    run([bench, "sweep", "--out", sw, "--geometries", "2", "--trials", "6",
+         "--noise_values", "0.05,0.5", "--pose_values", "6,30",
+         "--tilt_values", "20,50", "--outlier_values", "0,0.2",
+         "--outlier_size_values", "3,30", "--repetition_values", "1,3"])
+    doc = check_outputs(sw, "sweep", 12)
+    if doc:
+        names = ["noise", "poses", "tilt", "outliers", "outlier_size",
+                 "repetitions"]
+        for name in names:
+            points = doc["sweeps"].get(name, {}).get("points", [])
+            check(len(points) == 2, f"sweep {name}: points")
+            for pt in points:
+                for e in ESTIMATORS:
+                    r = pt.get(e, {})
+                    check(r.get("draws") == 12, f"sweep {name} {e}: draws")
+                    if name in ("noise", "poses", "tilt", "repetitions") or \
+                            e in ("huber", "cauchy", "soft_l1", "tukey"):
+                        for key in ["rms_error_over_crlb", "calibration"]:
+                            check(finite(r.get(key)),
+                                  f"sweep {name} x={pt['x']} {e}: {key}")
+
+    # speed: two pose counts, short.
+    sp = os.path.join(out, "speed")
+    run([bench, "speed", "--out", sp, "--poses", "4,200", "--min_time",
+         "0.01"])
+    doc = check_outputs(sp, "speed", 2)
+    if doc:
+        check(len(doc["cases"]) == 2, "speed: cases")
+        for c in doc["cases"]:
+            for e in ["closed_form", "pivot_ls", "cauchy"]:
+                t = c.get(e, {})
+                check(finite(t.get("median_s")) and t["median_s"] > 0,
+                      f"speed {c.get('poses')} {e}: median_s")
+                check(t.get("status") == "OK", f"speed {e}: status")
+            check(finite(c.get("ratio_cauchy_over_closed_form")),
+                  "speed: ratio")
+
+    if failures:
+        print(f"{len(failures)} check(s) failed")
+        return 1
+    print("all checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
