@@ -123,8 +123,9 @@ std::vector<double> AxisTicks(double lo, double hi, bool log_scale) {
     const int first = static_cast<int>(std::floor(std::log10(lo)));
     const int last = static_cast<int>(std::ceil(std::log10(hi)));
     const int decades = last - first;
+    // Within about two decades of data, 2 and 5 are worth a tick too.
     std::vector<double> mantissas = {1.0};
-    if (decades <= 2) mantissas = {1.0, 2.0, 5.0};
+    if (std::log10(hi / lo) <= 2.5) mantissas = {1.0, 2.0, 5.0};
     const int stride = decades > 8 ? 2 : 1;
     for (int e = first; e <= last; ++e) {
       if (mantissas.size() == 1 && (e - first) % stride != 0) continue;
