@@ -560,6 +560,7 @@ int RunAccuracy(const std::vector<std::string>& args) {
   }
 
   std::string md_truth, md_free, md_failed, md_unsolved;
+  std::string overview_truth, overview_published;
   int unsolved_files = 0;
   for (const auto& [path, why] : missing) {
     md_failed += "| `" + path + "` | " + MdCell(why) + " |\n";
@@ -624,6 +625,8 @@ int RunAccuracy(const std::vector<std::string>& args) {
           "outliers flagged | time ms |\n|---|---|---|---|" +
           (f.published ? "---|" : "") + "---|---|\n";
     }
+    std::string overview_truth_row = "| `" + f.name + "` |";
+    std::string overview_published_row = overview_truth_row;
     for (size_t k = 0; k < estimators.size(); ++k) {
       const Aggregate a = Aggregated(f, k);
       Json e = Json::Object();
@@ -697,6 +700,29 @@ int RunAccuracy(const std::vector<std::string>& args) {
         e["per_problem"] = list;
       }
       per_est[estimators[k].name] = e;
+      // Overview cells: error/CRLB with truth, distance to the published
+      // answer without.
+      if (truth_table) {
+        std::string cell;
+        if (a.applicable == 0) {
+          cell = "n/a";
+        } else if (std::isfinite(a.ErrorOverCrlb())) {
+          cell = Fmt(a.ErrorOverCrlb());
+        } else {
+          cell = status_text;
+        }
+        if (a.applicable > 0 && a.expected < problems_with_truth) {
+          cell +=
+              " ✗ (" + Ratio(a.expected, problems_with_truth) + " as expected)";
+        }
+        overview_truth_row += " " + cell + " |";
+      } else if (f.published) {
+        overview_published_row += " " + Fmt(a.published_delta) + " |";
+      }
+    }
+    if (truth_table) overview_truth += overview_truth_row + "\n";
+    if (!truth_table && f.published) {
+      overview_published += overview_published_row + "\n";
     }
     datasets[f.name] = d;
     bool any_solved = false;
@@ -803,6 +829,23 @@ int RunAccuracy(const std::vector<std::string>& args) {
       "see `tcpcal-bench speed` for repeated timings). *n/a*: the "
       "estimator does not apply to the method (the pairwise form to base-tool "
       "data).\n\n";
+  std::string overview_header = "| log |", overview_sep = "|---|";
+  for (const Estimator& e : estimators) {
+    overview_header += " " + std::string(e.name) + " |";
+    overview_sep += "---|";
+  }
+  overview_header += "\n" + overview_sep + "\n";
+  md += "## Overview\n\n";
+  if (!overview_truth.empty()) {
+    md +=
+        "Error / CRLB per log with truth (the status where there is no "
+        "error to measure; ✗ marks results off the expected status):\n\n" +
+        overview_header + overview_truth + "\n";
+  }
+  if (!overview_published.empty()) {
+    md += "Distance (mm) to the published TCP, logs without truth:\n\n" +
+          overview_header + overview_published + "\n";
+  }
   md += "## Logs with truth\n\n" + (md_truth.empty() ? "None.\n\n" : md_truth);
   md +=
       "## Logs without truth\n\nΔ consensus: distance to the component-wise "
