@@ -27,8 +27,7 @@ set_tests_properties(tcpcal_benchmarks_smoke PROPERTIES
 # tcpcal-bench: accuracy on stored datasets, Monte Carlo sweeps, generated
 # datasets and speed, each written as JSON, Markdown and SVG (README.md,
 # "Benchmarks"). Built with or without the tests.
-add_executable(tcpcal_bench
-  bench/bench_main.cc
+add_library(tcpcal_bench_core STATIC
   bench/accuracy.cc
   bench/estimators.cc
   bench/flags.cc
@@ -39,13 +38,24 @@ add_executable(tcpcal_bench
   bench/svg_plot.cc
   bench/sweep.cc
 )
-set_target_properties(tcpcal_bench PROPERTIES OUTPUT_NAME tcpcal-bench)
-target_link_libraries(tcpcal_bench PRIVATE
+target_include_directories(tcpcal_bench_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tcpcal_bench_core PUBLIC
   tcpcal::solver
   tcpcal::engine
   tcpcal::client
   tcpcal::testing
 )
+add_executable(tcpcal_bench bench/bench_main.cc)
+set_target_properties(tcpcal_bench PROPERTIES OUTPUT_NAME tcpcal-bench)
+target_link_libraries(tcpcal_bench PRIVATE tcpcal_bench_core)
+
+if(TCPCAL_BUILD_TESTS)
+  include(GoogleTest)
+  add_executable(bench_core_test bench/bench_core_test.cc)
+  target_link_libraries(bench_core_test PRIVATE tcpcal_bench_core
+                        GTest::gtest_main)
+  gtest_discover_tests(bench_core_test DISCOVERY_TIMEOUT 60)
+endif()
 
 # Smoke test: every subcommand on small inputs (seconds), the JSON parsed
 # strictly (no NaN / Infinity), key figures present and finite, every SVG

@@ -4,7 +4,8 @@
 //                  = -p_i solved directly (pins eliminated, a 3x3 system in
 //                  t), written here independently of the engine: no Ceres,
 //                  no reweighting; covariance sigma-hat^2 H^-1; the speed
-//                  floor. Multi-approach and base-tool problems only.
+//                  floor. Multi-approach and base-tool problems only; a
+//                  CAD prior and a reference-TCP covariance are ignored.
 //   pairwise_avg   the paper's pairwise form (A_j - A_i) r = 0, eq. (7),
 //                  plain least squares, with repetitions handled as the paper
 //                  does: each approach group (repetition) solved on its own

@@ -1,0 +1,246 @@
+// Unit tests of tcpcal-bench's own pieces: the JSON writer, the SVG plot
+// helpers, the flag parser, the bench's closed-form estimator (against the
+// engine's least squares, which it must reproduce), the repetition-averaged
+// pairwise estimator and the judging of an estimate against truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "benchmarks/bench/estimators.h"
+#include "benchmarks/bench/flags.h"
+#include "benchmarks/bench/json.h"
+#include "benchmarks/bench/svg_plot.h"
+#include "tests/support/synthetic.h"
+
+namespace tcpcal::bench {
+namespace {
+
+TEST(Json, NonFiniteNumbersBecomeNull) {
+  Json j = Json::Object();
+  j["nan"] = std::numeric_limits<double>::quiet_NaN();
+  j["inf"] = -std::numeric_limits<double>::infinity();
+  j["x"] = 0.1;
+  EXPECT_EQ(j.Dump(0), "{\"nan\":null,\"inf\":null,\"x\":0.1}\n");
+}
+
+TEST(Json, NumbersRoundTrip) {
+  for (double v : {0.1, 1.0 / 3.0, -156.865, 1e-300, 6.02214076e23,
+                   std::numeric_limits<double>::max(),
+                   std::numeric_limits<double>::denorm_min()}) {
+    const std::string text = JsonNumber(v);
+    // strtod, not stod: stod throws on subnormals (ERANGE).
+    EXPECT_EQ(std::strtod(text.c_str(), nullptr), v) << text;
+  }
+  EXPECT_EQ(JsonNumber(-0.0), "0");
+  EXPECT_EQ(JsonNumber(3), "3");
+}
+
+TEST(Json, StringsAreEscaped) {
+  std::string out;
+  AppendJsonString("a\"b\\c\nd\te\x01\x7f ü", &out);
+  EXPECT_EQ(out, "\"a\\\"b\\\\c\\nd\\te\\u0001\\u007f ü\"");
+}
+
+TEST(Json, NestedDocumentAndKeyOrder) {
+  Json j;
+  j["b"] = 1;
+  j["a"]["list"] = Json::Numbers({1, 2.5});
+  j["a"]["empty"] = Json::Array();
+  j["b"] = true;  // replaces, keeps the position
+  Json& arr = j["objects"];
+  arr.Push(Json::Object());
+  arr.Push("s");
+  EXPECT_EQ(j.Dump(0),
+            "{\"b\":true,\"a\":{\"list\":[1,2.5],\"empty\":[]},"
+            "\"objects\":[{},\"s\"]}\n");
+}
+
+TEST(Svg, LogTicksAreDecadesOrOneTwoFive) {
+  EXPECT_EQ(AxisTicks(0.8, 30, true), (std::vector<double>{1, 2, 5, 10, 20}));
+  const std::vector<double> wide = AxisTicks(3, 30000, true);
+  EXPECT_EQ(wide, (std::vector<double>{10, 100, 1000, 10000}));
+}
+
+TEST(Svg, LinearTicksAreNiceSteps) {
+  const std::vector<double> t = AxisTicks(0, 0.4, false);
+  ASSERT_GE(t.size(), 4u);
+  EXPECT_DOUBLE_EQ(t[0], 0.0);
+  EXPECT_NEAR(t[1] - t[0], 0.1, 1e-12);
+}
+
+TEST(Svg, DocumentIsEscapedAndSkipsUndrawablePoints) {
+  LinePlot plot;
+  plot.title = "a < b & \"c\"";
+  plot.log_y = true;
+  plot.series.push_back({"s<1>", {1, 2, 3, 4}, {1, -1, std::nan(""), 4}});
+  const std::string svg = RenderSvg(plot);
+  EXPECT_NE(svg.find("a &lt; b &amp; &quot;c&quot;"), std::string::npos);
+  EXPECT_NE(svg.find("s&lt;1&gt;"), std::string::npos);
+  EXPECT_EQ(svg.find("nan"), std::string::npos);
+  EXPECT_EQ(svg.find("inf"), std::string::npos);
+  // Two drawable points, far apart: the line breaks into two segments.
+  size_t polylines = 0;
+  for (size_t p = svg.find("<polyline"); p != std::string::npos;
+       p = svg.find("<polyline", p + 1)) {
+    ++polylines;
+  }
+  EXPECT_EQ(polylines, 2u);
+  EXPECT_EQ(XmlEscape("x'y"), "x&apos;y");
+}
+
+TEST(Flags, ParsesValuesBoolsListsAndPositionals) {
+  std::string out = "d";
+  bool flag = true;
+  int n = 1;
+  double x = 0;
+  std::vector<double> list = {1};
+  FlagSet flags("u", "d");
+  flags.AddString("out", &out, "");
+  flags.AddBool("flag", &flag, "");
+  flags.AddInt("n", &n, 1, 10, "");
+  flags.AddDouble("x", &x, -1, 1, "");
+  flags.AddDoubleList("list", &list, 0, 5, "");
+  std::vector<std::string> positional;
+  std::string error;
+  ASSERT_TRUE(flags.Parse({"a", "--out", "o", "--noflag", "--n=3", "--x",
+                           "-0.5", "--list=1,2.5", "--", "--b"},
+                          &positional, &error))
+      << error;
+  EXPECT_EQ(out, "o");
+  EXPECT_FALSE(flag);
+  EXPECT_EQ(n, 3);
+  EXPECT_EQ(x, -0.5);
+  EXPECT_EQ(list, (std::vector<double>{1, 2.5}));
+  EXPECT_EQ(positional, (std::vector<std::string>{"a", "--b"}));
+  EXPECT_NE(flags.Help().find("--list=VALUE"), std::string::npos);
+}
+
+TEST(Flags, RejectsBadInput) {
+  int n = 1;
+  std::vector<double> list = {1};
+  FlagSet flags("u", "d");
+  flags.AddInt("n", &n, 1, 10, "");
+  flags.AddDoubleList("list", &list, 0, 5, "");
+  std::vector<std::string> positional;
+  std::string error;
+  EXPECT_FALSE(flags.Parse({"--n=11"}, &positional, &error));
+  EXPECT_FALSE(flags.Parse({"--n=2x"}, &positional, &error));
+  EXPECT_FALSE(flags.Parse({"--n"}, &positional, &error));
+  EXPECT_FALSE(flags.Parse({"--list=1,,2"}, &positional, &error));
+  EXPECT_FALSE(flags.Parse({"--list=1,9"}, &positional, &error));
+  EXPECT_FALSE(flags.Parse({"--list=nan"}, &positional, &error));
+  EXPECT_FALSE(flags.Parse({"--other=1"}, &positional, &error));
+  EXPECT_EQ(n, 1);
+}
+
+// The bench's closed form is an independent implementation of the
+// engine's least squares: they must agree to rounding, estimate and
+// covariance, for multi-approach with repetitions and for base tool.
+TEST(ClosedForm, MatchesTheEngineLeastSquares) {
+  std::mt19937_64 rng(11);
+  for (int reference_poses : {0, 3}) {
+    testing::SyntheticSpec spec;
+    spec.poses_per_group = 6;
+    spec.groups = 3;
+    spec.sigma_mm = 0.2;
+    spec.reference_poses_per_group = reference_poses;
+    const testing::SyntheticProblem sp = testing::MakeSynthetic(spec, rng);
+    SolveOptions ls;
+    ls.loss = LossType::kNone;
+    const SolveResult engine = Solve(sp.problem, ls);
+    ASSERT_EQ(engine.status, SolveStatus::kOk) << engine.message;
+    const Estimate mine = ClosedFormLeastSquares(sp.problem);
+    ASSERT_EQ(mine.status, SolveStatus::kOk) << mine.message;
+    EXPECT_LT((mine.tcp - engine.tcp_in_flange).norm(), 1e-9);
+    ASSERT_TRUE(mine.has_covariance);
+    EXPECT_LT((mine.covariance - engine.tcp_covariance_mm2).norm(),
+              1e-9 * engine.tcp_covariance_mm2.norm());
+  }
+}
+
+TEST(ClosedForm, ReportsTheUnobservableCase) {
+  std::mt19937_64 rng(5);
+  testing::SyntheticSpec spec;
+  spec.geometry = testing::Geometry::kSpinOnly;
+  spec.poses_per_group = 6;
+  const testing::SyntheticProblem sp = testing::MakeSynthetic(spec, rng);
+  EXPECT_EQ(ClosedFormLeastSquares(sp.problem).status,
+            SolveStatus::kUnderdetermined);
+}
+
+// Averaging repetitions: each group solved alone with the pairwise form,
+// the TCPs averaged, the covariance sum C_g / k^2.
+TEST(PairwiseAveraged, AveragesTheRepetitionsSolvedAlone) {
+  std::mt19937_64 rng(3);
+  testing::SyntheticSpec spec;
+  spec.poses_per_group = 5;
+  spec.groups = 3;
+  spec.sigma_mm = 0.1;
+  const testing::SyntheticProblem sp = testing::MakeSynthetic(spec, rng);
+  SolveOptions pairwise;
+  pairwise.loss = LossType::kNone;
+  pairwise.formulation = Formulation::kPairwise;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int g = 0; g < 3; ++g) {
+    Problem sub = sp.problem;
+    sub.poses.clear();
+    for (const FlangePose& p : sp.problem.poses) {
+      if (p.group == g) sub.poses.push_back(p);
+    }
+    const SolveResult r = Solve(sub, pairwise);
+    ASSERT_EQ(r.status, SolveStatus::kOk);
+    sum += r.tcp_in_flange;
+    cov += r.tcp_covariance_mm2;
+  }
+  const Estimate e =
+      RunEstimator(EstimatorId::kPairwiseAveraged, sp.problem, SolveOptions());
+  ASSERT_EQ(e.status, SolveStatus::kOk) << e.message;
+  EXPECT_LT((e.tcp - sum / 3).norm(), 1e-12);
+  EXPECT_LT((e.covariance - cov / 9).norm(), 1e-12);
+}
+
+TEST(PairwiseAveraged, DoesNotApplyToBaseTool) {
+  std::mt19937_64 rng(2);
+  testing::SyntheticSpec spec;
+  spec.reference_poses_per_group = 3;
+  const testing::SyntheticProblem sp = testing::MakeSynthetic(spec, rng);
+  const Estimate e =
+      RunEstimator(EstimatorId::kPairwiseAveraged, sp.problem, SolveOptions());
+  EXPECT_FALSE(e.applicable);
+}
+
+TEST(Judge, ErrorChiSquareCoverageAndOutliers) {
+  Truth truth;
+  truth.tcp = Eigen::Vector3d(1, 2, 3);
+  truth.crlb = Eigen::Matrix3d::Identity() * 0.01;  // 0.1 mm per axis
+  truth.has_crlb = true;
+  truth.outliers = {2, 5, 9};
+  Estimate e;
+  e.status = SolveStatus::kOk;
+  e.tcp = truth.tcp + Eigen::Vector3d(0.3, 0, 0.4);
+  e.covariance = Eigen::Matrix3d::Identity() * 0.01;
+  e.has_covariance = true;
+  e.outliers = {1, 2, 9};
+  const Judgement j = Judge(e, truth);
+  EXPECT_TRUE(j.as_expected);
+  EXPECT_NEAR(j.error_mm, 0.5, 1e-12);
+  EXPECT_NEAR(j.error_over_crlb, 0.5 / std::sqrt(0.03), 1e-12);
+  EXPECT_NEAR(j.chi2_crlb, 25.0, 1e-9);
+  EXPECT_FALSE(j.covered);  // 25 > 11.34
+  EXPECT_EQ(j.outliers_found, 2);
+  EXPECT_EQ(j.outliers_missed, 1);
+  EXPECT_EQ(j.outliers_extra, 1);
+  truth.expect_status = "UNDERDETERMINED";
+  const Judgement u = Judge(e, truth);
+  EXPECT_FALSE(u.as_expected);
+  EXPECT_TRUE(std::isnan(u.error_mm));
+}
+
+}  // namespace
+}  // namespace tcpcal::bench
