@@ -1,15 +1,17 @@
 // tcpcal-bench's subcommands. Each takes its arguments (after the
 // subcommand's name), parses its own flags, writes its report into --out DIR
-// (report.h) and returns the process exit status: 0 done, 1 done but
-// something the report names went wrong (e.g. a file that failed to parse,
-// an estimator off its expected status), 2 bad usage.
+// (report.h) and returns the process exit status: 0 when the report was
+// written (what went wrong in the data, e.g. a file that failed to parse or
+// an estimator off its expected status, is in the report), 2 on bad usage
+// or when the report could not be written.
 //
 // The seam for `load --server HOST:PORT`: implement
 //   int RunLoad(const std::vector<std::string>& args);
 // in its own file (e.g. benchmarks/bench/load.cc, linking the gRPC client
 // library), fill a Report (subcommand "load") and call WriteReport, then add
-// one row to kSubcommands in bench_main.cc and the file to tcpcal_bench's
-// sources. Nothing else in the harness needs to change.
+// one row to kSubcommands in bench_main.cc and the file to
+// tcpcal_bench_core's sources (benchmarks/CMakeLists.txt). Nothing else in the
+// harness needs to change.
 #ifndef TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
 #define TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
 
