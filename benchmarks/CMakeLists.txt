@@ -44,3 +44,46 @@ set_tests_properties(tcpcal_rpc_benchmarks_smoke PROPERTIES
 #   build/benchmarks/tcpcal_store_benchmark [DIR] [SECONDS]
 add_executable(tcpcal_store_benchmark store_benchmark.cc)
 target_link_libraries(tcpcal_store_benchmark PRIVATE tcpcal::store Threads::Threads)
+
+# tcpcal-bench: accuracy on stored datasets, Monte Carlo sweeps, generated
+# datasets and speed, each written as JSON, Markdown and SVG (README.md,
+# "Benchmarks"). Built with or without the tests.
+add_library(tcpcal_bench_core STATIC
+  bench/accuracy.cc
+  bench/estimators.cc
+  bench/flags.cc
+  bench/generate.cc
+  bench/json.cc
+  bench/report.cc
+  bench/speed.cc
+  bench/svg_plot.cc
+  bench/sweep.cc
+)
+target_include_directories(tcpcal_bench_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tcpcal_bench_core PUBLIC
+  tcpcal::solver
+  tcpcal::engine
+  tcpcal::client
+  tcpcal::testing
+)
+add_executable(tcpcal_bench bench/bench_main.cc)
+set_target_properties(tcpcal_bench PROPERTIES OUTPUT_NAME tcpcal-bench)
+target_link_libraries(tcpcal_bench PRIVATE tcpcal_bench_core)
+
+if(TCPCAL_BUILD_TESTS)
+  include(GoogleTest)
+  add_executable(bench_core_test bench/bench_core_test.cc)
+  target_link_libraries(bench_core_test PRIVATE tcpcal_bench_core
+                        GTest::gtest_main)
+  gtest_discover_tests(bench_core_test DISCOVERY_TIMEOUT 60)
+endif()
+
+# Smoke test: every subcommand on small inputs (seconds), the JSON parsed
+# strictly (no NaN / Infinity), key figures present and finite, every SVG
+# parsed as XML. No timing assertions.
+add_test(NAME tcpcal_bench_smoke
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_smoke.py
+          $<TARGET_FILE:tcpcal_bench> ${CMAKE_CURRENT_BINARY_DIR}/bench_smoke
+          ${TCPCAL_SHARED_DIR}/datasets)
+set_tests_properties(tcpcal_bench_smoke PROPERTIES
+  LABELS "benchmark;smoke" TIMEOUT 120)
