@@ -32,10 +32,12 @@ usage:
   tcpcal tools show ROBOT TOOL
   tcpcal tools history ROBOT TOOL
   tcpcal tools delete ROBOT TOOL
-  tcpcal help [solve|tools]        this text, or the options of a command
+  tcpcal models save|list|show|history|delete ...
+                                   the robot-model library of tcpcal-server
+  tcpcal help [solve|tools|models] this text, or the options of a command
   tcpcal --version
 
-Run `tcpcal solve --help` or `tcpcal tools --help` for their options.
+Run `tcpcal COMMAND --help` for the options of solve, tools and models.
 )";
 
 constexpr char kSolveUsage[] = R"(usage: tcpcal solve [options] FILE...
@@ -60,6 +62,9 @@ radians after a `# angle unit: rad` line):
   --robot-model FILE   the robot's kinematic model, a URDF (*.urdf) or a DH
                        table (*.dh.json, see FORMAT.md); required for joint
                        logs, not used for logs of flange poses
+  --robot-model-name NAME
+                       with --server: the model kept under NAME in the
+                       server's robot-model library (`tcpcal models save`)
   --base-link NAME     URDF: the link of the world frame (default: the root)
   --flange-link NAME   URDF: the flange link (default: the single leaf link)
 estimation:
@@ -107,6 +112,7 @@ struct SolveFlags {
   std::string tool;
   // Joint-angle logs: the model file and the URDF link names.
   std::string robot_model;
+  std::string robot_model_name;
   RobotModelFileOptions robot_model_links;
   v1::SolveOptions options;
   bool json = false;
@@ -217,6 +223,8 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
       flags->tool = value;
     } else if (arg == "--robot-model") {
       flags->robot_model = value;
+    } else if (arg == "--robot-model-name") {
+      flags->robot_model_name = value;
     } else if (arg == "--base-link") {
       flags->robot_model_links.base_link = value;
     } else if (arg == "--flange-link") {
@@ -312,6 +320,14 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
     *error = "--pin and --reference-tcp are two different methods; give one";
     return false;
   }
+  if (!flags->robot_model_name.empty() &&
+      (flags->server.empty() || !flags->robot_model.empty())) {
+    *error = flags->server.empty()
+                 ? "--robot-model-name names a model of a server's library: "
+                   "give --server (or --robot-model FILE)"
+                 : "--robot-model and --robot-model-name: give one";
+    return false;
+  }
   if (flags->robot_model.empty() &&
       (!flags->robot_model_links.base_link.empty() ||
        !flags->robot_model_links.flange_link.empty())) {
@@ -328,11 +344,18 @@ bool AttachRobotModel(const SolveFlags& flags, const std::string& file,
                       ApproachLog* log, std::optional<v1::RobotModel>* model,
                       std::string* error) {
   if (log->joint_count == 0) return true;
+  if (!flags.robot_model_name.empty()) {
+    for (LogProblem& p : log->problems) {
+      p.problem.set_robot_model_name(flags.robot_model_name);
+    }
+    return true;
+  }
   if (flags.robot_model.empty()) {
     *error = absl::StrCat(file, ": a joint-angle log (columns j1..j",
                           log->joint_count,
                           "); give the robot's model with --robot-model FILE "
-                          "(URDF or DH table)");
+                          "(URDF or DH table), or with --server, "
+                          "--robot-model-name NAME");
     return false;
   }
   if (!model->has_value()) {
@@ -619,6 +642,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out,
   }
   if (command == "solve") return RunSolve(rest, out, err);
   if (command == "tools") return RunTools(rest, out, err);
+  if (command == "models") return RunModels(rest, out, err);
   err << "tcpcal: unknown command '" << command << "'\n\n" << kUsage;
   return kExitRefused;
 }

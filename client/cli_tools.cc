@@ -9,6 +9,7 @@
 #include "client/cli.h"
 #include "client/client.h"
 #include "client/output.h"
+#include "client/robot_model_file.h"
 
 namespace tcpcal {
 namespace {
@@ -33,12 +34,36 @@ exit status: 0 done, 1 no such tool, 2 bad usage, 3 the server could not be
 reached or failed the call.
 )";
 
+constexpr char kModelsUsage[] = R"(usage:
+  tcpcal models save NAME FILE [options]  keep a robot model (URDF or DH table)
+                                          under NAME; joint logs then need
+                                          only `solve --robot-model-name NAME`
+  tcpcal models list [options]            current revision of every model
+  tcpcal models show NAME [options]       a model's current revision in full
+  tcpcal models history NAME [options]    every revision, oldest first
+  tcpcal models delete NAME [options]     delete a model (its history stays)
+options:
+  --server HOST:PORT   tcpcal-server (default 127.0.0.1:50051)
+  --format NAME        text (default) | json (protobuf JSON: list and history
+                       as ListRobotModelsResponse / RobotModelHistoryResponse,
+                       the others as RobotModelRecord)
+  --base-link NAME     save, URDF: the link of the world frame (default root)
+  --flange-link NAME   save, URDF: the flange link (default the single leaf)
+  --note TEXT          save, delete: a note kept with the revision
+  --timeout S          give up after S seconds (default 30)
+
+exit status: 0 done, 1 no such model or a model the server refuses, 2 bad
+usage or an unreadable model file, 3 the server could not be reached or
+failed the call.
+)";
+
 struct ToolsFlags {
   std::vector<std::string> positional;
   std::string server = "127.0.0.1:50051";
   bool json = false;
   std::string note;
   double timeout_s = 30.0;
+  RobotModelFileOptions links;
 };
 
 std::string Kind(v1::RecordKind kind) {
@@ -170,6 +195,10 @@ bool Parse(const std::vector<std::string>& args, ToolsFlags* flags, bool* help,
       flags->json = value == "json";
     } else if (arg == "--note") {
       flags->note = value;
+    } else if (arg == "--base-link") {
+      flags->links.base_link = value;
+    } else if (arg == "--flange-link") {
+      flags->links.flange_link = value;
     } else if (arg == "--timeout") {
       if (!absl::SimpleAtod(value, &flags->timeout_s) ||
           !(flags->timeout_s > 0.0) || !std::isfinite(flags->timeout_s)) {
@@ -184,13 +213,159 @@ bool Parse(const std::vector<std::string>& args, ToolsFlags* flags, bool* help,
   return true;
 }
 
-int Fail(const absl::Status& status, std::ostream& err) {
-  err << "tcpcal tools: " << status.message() << "\n";
-  return status.code() == absl::StatusCode::kNotFound ? kExitNotOk
-                                                      : kExitUnavailable;
+int Fail(const absl::Status& status, std::ostream& err,
+         const char* command = "tools") {
+  err << "tcpcal " << command << ": " << status.message() << "\n";
+  return status.code() == absl::StatusCode::kNotFound ||
+                 status.code() == absl::StatusCode::kInvalidArgument
+             ? kExitNotOk
+             : kExitUnavailable;
+}
+
+Client MakeClient(const ToolsFlags& flags) {
+  ClientOptions options;
+  options.address = flags.server;
+  options.timeout = std::chrono::milliseconds(
+      static_cast<int64_t>(std::ceil(flags.timeout_s * 1000.0)));
+  return Client(options);
+}
+
+std::string ModelTable(const std::vector<v1::RobotModelRecord>& records) {
+  size_t nw = 4;
+  for (const v1::RobotModelRecord& r : records) {
+    nw = std::max(nw, r.name().size());
+  }
+  const int w = static_cast<int>(nw);
+  std::string out =
+      absl::StrFormat("%-*s %4s %-8s %6s  %-19s  %s\n", w, "NAME", "REV",
+                      "STATE", "JOINTS", "SAVED (UTC)", "SOURCE / NOTE");
+  for (const v1::RobotModelRecord& r : records) {
+    absl::StrAppendFormat(
+        &out, "%-*s %4d %-8s %6s  %-19s  %s\n", w, r.name(), r.revision(),
+        r.deleted() ? "deleted" : "current",
+        r.deleted() ? std::string("-") : absl::StrCat(r.model().joints_size()),
+        Time(r.saved_at_us()),
+        absl::StrCat(
+            r.model().source(),
+            r.note().empty() || r.model().source().empty() ? "" : " / ",
+            r.note()));
+  }
+  return out;
+}
+
+std::string ModelDetails(const v1::RobotModelRecord& r) {
+  std::string out = absl::StrFormat(
+      "name       %s\nrevision   %d%s\nsaved      %s UTC\n", r.name(),
+      r.revision(), r.deleted() ? " (deleted)" : "", Time(r.saved_at_us()));
+  if (!r.note().empty()) absl::StrAppend(&out, "note       ", r.note(), "\n");
+  if (r.deleted()) return out;
+  const v1::RobotModel& m = r.model();
+  absl::StrAppendFormat(
+      &out,
+      "source     %s\nbase link  %s\nflange     %s\n"
+      "joints     %d%s\n",
+      m.source(), m.base_link(), m.flange_link(), m.joints_size(),
+      m.couplings_size() > 0
+          ? absl::StrCat(", ", m.couplings_size(), " coupling(s)")
+          : "");
+  for (int i = 0; i < m.joints_size(); ++i) {
+    const v1::RobotJoint& j = m.joints(i);
+    absl::StrAppendFormat(&out, "  %d %-12s axis (%.3g %.3g %.3g)", i + 1,
+                          j.name(), j.axis_x(), j.axis_y(), j.axis_z());
+    if (j.has_limits()) {
+      absl::StrAppendFormat(&out, "  limits [%.1f, %.1f] deg",
+                            j.limits().lower_rad() * 180.0 / M_PI,
+                            j.limits().upper_rad() * 180.0 / M_PI);
+    }
+    out += "\n";
+  }
+  return out;
 }
 
 }  // namespace
+
+int RunModels(const std::vector<std::string>& args, std::ostream& out,
+              std::ostream& err) {
+  ToolsFlags flags;
+  bool help = false;
+  std::string error;
+  if (!Parse(args, &flags, &help, &error)) {
+    err << "tcpcal models: " << error << "\nRun `tcpcal models --help`.\n";
+    return kExitRefused;
+  }
+  if (help) {
+    out << kModelsUsage;
+    return kExitOk;
+  }
+  const std::vector<std::string>& p = flags.positional;
+  const std::string verb = p.empty() ? "" : p[0];
+  const size_t operands = p.empty() ? 0 : p.size() - 1;
+  const size_t wanted = verb == "list" ? 0 : verb == "save" ? 2 : 1;
+  const bool known = verb == "save" || verb == "list" || verb == "show" ||
+                     verb == "history" || verb == "delete";
+  if (!known || operands != wanted) {
+    err << "tcpcal models: "
+        << (!known ? (verb.empty()
+                          ? std::string("no subcommand")
+                          : absl::StrCat("unknown subcommand '", verb, "'"))
+                   : absl::StrCat(verb, " takes ",
+                                  verb == "list"   ? "no operand"
+                                  : verb == "save" ? "NAME FILE"
+                                                   : "NAME"))
+        << "\n\n"
+        << kModelsUsage;
+    return kExitRefused;
+  }
+  if (verb != "save" &&
+      (!flags.links.base_link.empty() || !flags.links.flange_link.empty())) {
+    err << "tcpcal models: --base-link and --flange-link are for save\n";
+    return kExitRefused;
+  }
+  if (verb != "save" && verb != "delete" && !flags.note.empty()) {
+    err << "tcpcal models: --note is for save and delete\n";
+    return kExitRefused;
+  }
+  Client client = MakeClient(flags);
+  if (verb == "list" || verb == "history") {
+    absl::StatusOr<std::vector<v1::RobotModelRecord>> records =
+        verb == "list" ? client.ListRobotModels()
+                       : client.RobotModelHistory(p[1]);
+    if (!records.ok()) return Fail(records.status(), err, "models");
+    if (flags.json) {
+      if (verb == "list") {
+        v1::ListRobotModelsResponse response;
+        for (const auto& r : *records) *response.add_models() = r;
+        out << ToJson(response);
+      } else {
+        v1::RobotModelHistoryResponse response;
+        for (const auto& r : *records) *response.add_records() = r;
+        out << ToJson(response);
+      }
+    } else if (records->empty()) {
+      out << "no robot models in the library\n";
+    } else {
+      out << ModelTable(*records);
+    }
+    return kExitOk;
+  }
+  absl::StatusOr<v1::RobotModelRecord> record;
+  if (verb == "save") {
+    absl::StatusOr<v1::RobotModel> model =
+        ReadRobotModelFile(p[2], flags.links);
+    if (!model.ok()) {
+      err << "tcpcal models: " << model.status().message() << "\n";
+      return kExitRefused;
+    }
+    record = client.SaveRobotModel(p[1], *model, flags.note);
+  } else if (verb == "show") {
+    record = client.GetRobotModel(p[1]);
+  } else {
+    record = client.DeleteRobotModel(p[1], flags.note);
+  }
+  if (!record.ok()) return Fail(record.status(), err, "models");
+  out << (flags.json ? ToJson(*record) : ModelDetails(*record));
+  return kExitOk;
+}
 
 int RunTools(const std::vector<std::string>& args, std::ostream& out,
              std::ostream& err) {
@@ -228,11 +403,11 @@ int RunTools(const std::vector<std::string>& args, std::ostream& out,
     return kExitRefused;
   }
 
-  ClientOptions options;
-  options.address = flags.server;
-  options.timeout = std::chrono::milliseconds(
-      static_cast<int64_t>(std::ceil(flags.timeout_s * 1000.0)));
-  Client client(options);
+  if (!flags.links.base_link.empty() || !flags.links.flange_link.empty()) {
+    err << "tcpcal tools: --base-link and --flange-link are for models save\n";
+    return kExitRefused;
+  }
+  Client client = MakeClient(flags);
 
   if (verb == "list") {
     const std::string robot = operands == 1 ? p[1] : "";

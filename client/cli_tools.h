@@ -1,4 +1,5 @@
-// `tcpcal tools ...`: the tool library of a tcpcal-server.
+// `tcpcal tools ...` and `tcpcal models ...`: the libraries of a
+// tcpcal-server.
 #ifndef TCPCAL_CLIENT_CLI_TOOLS_H_
 #define TCPCAL_CLIENT_CLI_TOOLS_H_
 
@@ -11,6 +12,11 @@ namespace tcpcal {
 // args without "tools". Exit codes as in cli.h; an unknown tool is 1.
 int RunTools(const std::vector<std::string>& args, std::ostream& out,
              std::ostream& err);
+
+// `tcpcal models ...`: the robot-model library of a tcpcal-server. args
+// without "models".
+int RunModels(const std::vector<std::string>& args, std::ostream& out,
+              std::ostream& err);
 
 }  // namespace tcpcal
 

@@ -347,6 +347,77 @@ absl::StatusOr<v1::ToolRecord> Client::DeleteTool(const std::string& robot,
   return response;
 }
 
+absl::StatusOr<v1::RobotModelRecord> Client::SaveRobotModel(
+    const std::string& name, const v1::RobotModel& model,
+    const std::string& note) {
+  v1::SaveRobotModelRequest request;
+  request.set_name(name);
+  *request.mutable_model() = model;
+  request.set_note(note);
+  v1::RobotModelRecord response;
+  const absl::Status status =
+      Run("SaveRobotModel", false, [&](grpc::ClientContext* c) {
+        return calibration_->SaveRobotModel(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return response;
+}
+
+absl::StatusOr<v1::RobotModelRecord> Client::GetRobotModel(
+    const std::string& name) {
+  v1::GetRobotModelRequest request;
+  request.set_name(name);
+  v1::RobotModelRecord response;
+  const absl::Status status =
+      Run("GetRobotModel", true, [&](grpc::ClientContext* c) {
+        return calibration_->GetRobotModel(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return response;
+}
+
+absl::StatusOr<std::vector<v1::RobotModelRecord>> Client::ListRobotModels() {
+  v1::ListRobotModelsResponse response;
+  const absl::Status status =
+      Run("ListRobotModels", true, [&](grpc::ClientContext* c) {
+        return calibration_->ListRobotModels(c, v1::ListRobotModelsRequest(),
+                                             &response);
+      });
+  if (!status.ok()) return status;
+  return std::vector<v1::RobotModelRecord>(
+      std::make_move_iterator(response.mutable_models()->begin()),
+      std::make_move_iterator(response.mutable_models()->end()));
+}
+
+absl::StatusOr<std::vector<v1::RobotModelRecord>> Client::RobotModelHistory(
+    const std::string& name) {
+  v1::RobotModelHistoryRequest request;
+  request.set_name(name);
+  v1::RobotModelHistoryResponse response;
+  const absl::Status status =
+      Run("RobotModelHistory", true, [&](grpc::ClientContext* c) {
+        return calibration_->RobotModelHistory(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return std::vector<v1::RobotModelRecord>(
+      std::make_move_iterator(response.mutable_records()->begin()),
+      std::make_move_iterator(response.mutable_records()->end()));
+}
+
+absl::StatusOr<v1::RobotModelRecord> Client::DeleteRobotModel(
+    const std::string& name, const std::string& note) {
+  v1::DeleteRobotModelRequest request;
+  request.set_name(name);
+  request.set_note(note);
+  v1::RobotModelRecord response;
+  const absl::Status status =
+      Run("DeleteRobotModel", false, [&](grpc::ClientContext* c) {
+        return calibration_->DeleteRobotModel(c, request, &response);
+      });
+  if (!status.ok()) return status;
+  return response;
+}
+
 absl::StatusOr<v1::CalibrateRequest> Client::Echo(
     const v1::CalibrateRequest& request) {
   v1::CalibrateRequest response;

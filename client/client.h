@@ -121,6 +121,18 @@ class Client {
                                             const std::string& tool,
                                             const std::string& note = "");
 
+  // The robot-model library. Unknown names are NOT_FOUND; a model the
+  // server cannot use is INVALID_ARGUMENT naming the field.
+  absl::StatusOr<v1::RobotModelRecord> SaveRobotModel(
+      const std::string& name, const v1::RobotModel& model,
+      const std::string& note = "");
+  absl::StatusOr<v1::RobotModelRecord> GetRobotModel(const std::string& name);
+  absl::StatusOr<std::vector<v1::RobotModelRecord>> ListRobotModels();
+  absl::StatusOr<std::vector<v1::RobotModelRecord>> RobotModelHistory(
+      const std::string& name);
+  absl::StatusOr<v1::RobotModelRecord> DeleteRobotModel(
+      const std::string& name, const std::string& note = "");
+
   // EchoService (benchmarks): the request back, unchanged; the stream form
   // returns once every request came back.
   absl::StatusOr<v1::CalibrateRequest> Echo(

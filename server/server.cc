@@ -32,7 +32,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   server->library_ = std::make_unique<WorkPool>("library", 2, 256);
   server->calibration_ = std::make_unique<CalibrationServiceImpl>(
       server->solver_.get(), server->library_.get(), server->store_.get(),
-      config.limits);
+      server->store_.get(), config.limits);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "glog/logging.h"
@@ -23,6 +24,14 @@ using Clock = std::chrono::steady_clock;
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start)
       .count();
+}
+
+// "INVALID_ARGUMENT: message" for the request log.
+std::string Outcome(const grpc::Status& status) {
+  if (status.ok()) return "OK";
+  return absl::StrCat(absl::StatusCodeToString(
+                          static_cast<absl::StatusCode>(status.error_code())),
+                      ": ", status.error_message());
 }
 
 std::string ToolName(const std::string& robot, const std::string& tool) {
@@ -117,10 +126,8 @@ class CalibrateReactor final : public grpc::ServerUnaryReactor {
 
   void Done(const grpc::Status& status) {
     const v1::Problem& problem = request_->problem();
-    std::string outcome = status.ok()
-                              ? StatusName(response_->result().status())
-                              : absl::StrCat("error ", status.error_code(), " ",
-                                             status.error_message());
+    std::string outcome = status.ok() ? StatusName(response_->result().status())
+                                      : Outcome(status);
     if (status.ok() && response_->has_save()) {
       const v1::SaveOutcome& save = response_->save();
       absl::StrAppend(
@@ -234,10 +241,8 @@ class BatchReactor final
     LOG(INFO) << absl::StrFormat(
         "CalibrateBatch problems=%d answered=%d%s: %s (%.1f ms, %.0f/s)",
         next_index_, answered_, statuses,
-        final_status_.ok() ? std::string("OK")
-                           : absl::StrCat("error ", final_status_.error_code(),
-                                          " ", final_status_.error_message()),
-        ms, ms > 0.0 ? answered_ / ms * 1e3 : 0.0);
+        final_status_.ok() ? std::string("OK") : Outcome(final_status_), ms,
+        ms > 0.0 ? answered_ / ms * 1e3 : 0.0);
     service_->active_streams().fetch_sub(1);
     delete this;
   }
@@ -380,22 +385,54 @@ grpc::Status ToGrpcStatus(const absl::Status& status) {
 CalibrationServiceImpl::CalibrationServiceImpl(WorkPool* solver,
                                                WorkPool* library,
                                                ToolStore* tools,
+                                               RobotModelStore* models,
                                                const ServiceLimits& limits)
-    : solver_(solver), library_(library), tools_(tools), limits_(limits) {}
+    : solver_(solver),
+      library_(library),
+      tools_(tools),
+      models_(models),
+      limits_(limits) {}
+
+absl::StatusOr<v1::RobotModel> CalibrationServiceImpl::LookUpModel(
+    const std::string& name) {
+  absl::StatusOr<RobotModelEntry> entry = models_->GetModel(name);
+  if (!entry.ok()) return entry.status();
+  v1::RobotModel model;
+  if (!model.ParseFromString(entry->model)) {
+    return absl::DataLossError(absl::StrCat("robot model '", name,
+                                            "' revision ", entry->revision,
+                                            " does not parse"));
+  }
+  return model;
+}
+
+v1::Result CalibrationServiceImpl::Solve(const v1::Problem& problem,
+                                         const std::atomic<bool>* cancel) {
+  if (problem.poses_size() > limits_.max_poses_per_problem) {
+    return InvalidInputResult(
+        problem, absl::StrCat("poses: ", problem.poses_size(),
+                              " poses, over the server's limit of ",
+                              limits_.max_poses_per_problem));
+  }
+  if (problem.robot_model_name().empty() || problem.has_robot_model()) {
+    return SolveProblem(problem, cancel);
+  }
+  absl::StatusOr<v1::RobotModel> model =
+      LookUpModel(problem.robot_model_name());
+  if (!model.ok()) {
+    return InvalidInputResult(
+        problem, absl::StrCat("robot_model_name: ", model.status().message()));
+  }
+  v1::Problem resolved = problem;
+  *resolved.mutable_robot_model() = *std::move(model);
+  return SolveProblem(resolved, cancel);
+}
 
 v1::CalibrateResponse CalibrationServiceImpl::Handle(
     const v1::CalibrateRequest& request, const std::atomic<bool>* cancel) {
   v1::CalibrateResponse response;
   response.set_request_id(request.request_id());
-  const v1::Problem& problem = request.problem();
-  if (problem.poses_size() > limits_.max_poses_per_problem) {
-    *response.mutable_result() = InvalidInputResult(
-        problem, absl::StrCat("poses: ", problem.poses_size(),
-                              " poses, over the server's limit of ",
-                              limits_.max_poses_per_problem));
-  } else {
-    *response.mutable_result() = SolveProblem(problem, cancel);
-  }
+  *response.mutable_result() = Solve(request.problem(), cancel);
   if (!request.save().save()) return response;
 
   const v1::Result& result = response.result();
@@ -464,9 +501,7 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::OnLibrary(
     const grpc::Status status = fn(&what);
     LOG(INFO) << absl::StrFormat(
         "%s %s: %s (%.2f ms)", method, what,
-        status.ok() ? std::string("OK")
-                    : absl::StrCat("error ", status.error_code(), " ",
-                                   status.error_message()),
+        status.ok() ? std::string("OK") : Outcome(status),
         MillisecondsSince(start));
     reactor->Finish(status);
   });
@@ -549,6 +584,110 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteTool(
     if (!record.ok()) return ToGrpcStatus(record.status());
     absl::StrAppend(what, " revision ", record->revision());
     *response = *std::move(record);
+    return grpc::Status::OK;
+  });
+}
+
+namespace {
+
+v1::RobotModelRecord ModelRecord(const RobotModelEntry& entry) {
+  v1::RobotModelRecord record;
+  record.set_name(entry.name);
+  record.set_revision(entry.revision);
+  record.set_saved_at_us(entry.saved_at_us);
+  record.set_note(entry.note);
+  record.set_deleted(entry.deleted);
+  if (!entry.deleted && !record.mutable_model()->ParseFromString(entry.model)) {
+    record.clear_model();
+  }
+  return record;
+}
+
+}  // namespace
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::SaveRobotModel(
+    grpc::CallbackServerContext* context,
+    const v1::SaveRobotModelRequest* request, v1::RobotModelRecord* response) {
+  return OnLibrary(context, "SaveRobotModel", [=](std::string* what) {
+    *what = request->name().empty() ? "-" : request->name();
+    if (request->name().empty()) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "name: a robot model needs a name");
+    }
+    KinematicChain chain;
+    const absl::Status valid = ChainFromProto(request->model(), &chain);
+    if (!valid.ok()) {
+      // The chain's messages name Problem.robot_model; here it is model.
+      std::string message(valid.message());
+      if (absl::StartsWith(message, "robot_model")) message.erase(0, 6);
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message);
+    }
+    absl::StatusOr<RobotModelEntry> saved = models_->SaveModel(
+        request->name(), request->model().SerializeAsString(), request->note());
+    if (!saved.ok()) return ToGrpcStatus(saved.status());
+    absl::StrAppend(what, " revision ", saved->revision, " (",
+                    request->model().joints_size(), " joints)");
+    *response = ModelRecord(*saved);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::GetRobotModel(
+    grpc::CallbackServerContext* context,
+    const v1::GetRobotModelRequest* request, v1::RobotModelRecord* response) {
+  return OnLibrary(context, "GetRobotModel", [=](std::string* what) {
+    *what = request->name();
+    absl::StatusOr<RobotModelEntry> entry = models_->GetModel(request->name());
+    if (!entry.ok()) return ToGrpcStatus(entry.status());
+    *response = ModelRecord(*entry);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::ListRobotModels(
+    grpc::CallbackServerContext* context,
+    const v1::ListRobotModelsRequest* /*request*/,
+    v1::ListRobotModelsResponse* response) {
+  return OnLibrary(context, "ListRobotModels", [=](std::string* what) {
+    absl::StatusOr<std::vector<RobotModelEntry>> entries =
+        models_->ListModels();
+    if (!entries.ok()) return ToGrpcStatus(entries.status());
+    *what = absl::StrCat(entries->size(), " models");
+    for (const RobotModelEntry& entry : *entries) {
+      *response->add_models() = ModelRecord(entry);
+    }
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::RobotModelHistory(
+    grpc::CallbackServerContext* context,
+    const v1::RobotModelHistoryRequest* request,
+    v1::RobotModelHistoryResponse* response) {
+  return OnLibrary(context, "RobotModelHistory", [=](std::string* what) {
+    *what = request->name();
+    absl::StatusOr<std::vector<RobotModelEntry>> entries =
+        models_->ModelHistory(request->name());
+    if (!entries.ok()) return ToGrpcStatus(entries.status());
+    absl::StrAppend(what, " (", entries->size(), " revisions)");
+    for (const RobotModelEntry& entry : *entries) {
+      *response->add_records() = ModelRecord(entry);
+    }
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteRobotModel(
+    grpc::CallbackServerContext* context,
+    const v1::DeleteRobotModelRequest* request,
+    v1::RobotModelRecord* response) {
+  return OnLibrary(context, "DeleteRobotModel", [=](std::string* what) {
+    *what = request->name();
+    absl::StatusOr<RobotModelEntry> entry =
+        models_->DeleteModel(request->name(), request->note());
+    if (!entry.ok()) return ToGrpcStatus(entry.status());
+    absl::StrAppend(what, " revision ", entry->revision);
+    *response = ModelRecord(*entry);
     return grpc::Status::OK;
   });
 }

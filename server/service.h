@@ -31,10 +31,10 @@ struct ServiceLimits {
 class CalibrationServiceImpl final
     : public v1::CalibrationService::CallbackService {
  public:
-  // solver runs the solves; library the tool-library calls. Neither is
-  // owned; both must outlive the service's last call.
+  // solver runs the solves; library the tool- and model-library calls.
+  // None is owned; all must outlive the service's last call.
   CalibrationServiceImpl(WorkPool* solver, WorkPool* library, ToolStore* tools,
-                         const ServiceLimits& limits);
+                         RobotModelStore* models, const ServiceLimits& limits);
 
   grpc::ServerUnaryReactor* Calibrate(grpc::CallbackServerContext* context,
                                       const v1::CalibrateRequest* request,
@@ -59,8 +59,30 @@ class CalibrationServiceImpl final
                                        const v1::DeleteToolRequest* request,
                                        v1::ToolRecord* response) override;
 
-  // Solves one request and, when asked and accepted, saves it. Runs on a
-  // solver thread. Public for the batch reactor.
+  grpc::ServerUnaryReactor* SaveRobotModel(
+      grpc::CallbackServerContext* context,
+      const v1::SaveRobotModelRequest* request,
+      v1::RobotModelRecord* response) override;
+  grpc::ServerUnaryReactor* GetRobotModel(
+      grpc::CallbackServerContext* context,
+      const v1::GetRobotModelRequest* request,
+      v1::RobotModelRecord* response) override;
+  grpc::ServerUnaryReactor* ListRobotModels(
+      grpc::CallbackServerContext* context,
+      const v1::ListRobotModelsRequest* request,
+      v1::ListRobotModelsResponse* response) override;
+  grpc::ServerUnaryReactor* RobotModelHistory(
+      grpc::CallbackServerContext* context,
+      const v1::RobotModelHistoryRequest* request,
+      v1::RobotModelHistoryResponse* response) override;
+  grpc::ServerUnaryReactor* DeleteRobotModel(
+      grpc::CallbackServerContext* context,
+      const v1::DeleteRobotModelRequest* request,
+      v1::RobotModelRecord* response) override;
+
+  // Solves one request and, when asked and accepted, saves it. A problem
+  // naming a robot model (robot_model_name) gets the library's current
+  // revision of it. Runs on a solver thread. Public for the batch reactor.
   v1::CalibrateResponse Handle(const v1::CalibrateRequest& request,
                                const std::atomic<bool>* cancel);
 
@@ -76,7 +98,13 @@ class CalibrationServiceImpl final
 
   WorkPool* const solver_;
   WorkPool* const library_;
+  // The library's current revision of a model, parsed.
+  absl::StatusOr<v1::RobotModel> LookUpModel(const std::string& name);
+  // The solve of Handle, without the save.
+  v1::Result Solve(const v1::Problem& problem, const std::atomic<bool>* cancel);
+
   ToolStore* const tools_;
+  RobotModelStore* const models_;
   const ServiceLimits limits_;
   std::atomic<int> active_streams_{0};
 };

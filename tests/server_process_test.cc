@@ -406,6 +406,43 @@ TEST_F(CliServerTest, SaveThenToolsListShowHistoryDelete) {
   EXPECT_EQ(history.records(2).note(), "retired");
 }
 
+TEST_F(CliServerTest, JointLogsByModelNameGiveTheLocalOutput) {
+  const fs::path joints = kDatasets / "joints";
+  for (const auto& [log, model] :
+       std::vector<std::pair<std::string, std::string>>{
+           {"joints_ur5e.csv", "ur5e.dh.json"},
+           {"joints_kr6.csv", "kr6r900sixx.urdf"}}) {
+    const std::string model_path = (joints / "robots" / model).string();
+    CliRun run = Tcpcal(*dir_, "models save cli-" + model + " '" + model_path +
+                                   "' --note bundled" + Server());
+    ASSERT_EQ(run.code, 0) << run.err;
+    EXPECT_NE(run.out.find("revision   1"), std::string::npos) << run.out;
+    const std::string csv = "'" + (joints / log).string() + "'";
+    const CliRun local =
+        Tcpcal(*dir_, "solve --quiet --format json --robot-model '" +
+                          model_path + "' " + csv);
+    const CliRun remote =
+        Tcpcal(*dir_, "solve --quiet --format json --robot-model-name cli-" +
+                          model + " " + csv + Server());
+    ASSERT_EQ(local.code, 0) << local.err;
+    EXPECT_EQ(remote.code, 0) << remote.err;
+    EXPECT_EQ(remote.out, local.out) << log;
+  }
+  CliRun run = Tcpcal(*dir_, "models list" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.out.find("cli-ur5e.dh.json"), std::string::npos) << run.out;
+  run = Tcpcal(*dir_, "models show nothing-like-it" + Server());
+  EXPECT_EQ(run.code, 1);
+  EXPECT_NE(run.err.find("nothing-like-it"), std::string::npos) << run.err;
+  run = Tcpcal(*dir_, "models save x /nonexistent.urdf" + Server());
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("/nonexistent.urdf"), std::string::npos) << run.err;
+  run = Tcpcal(*dir_, "solve --robot-model-name x '" +
+                          (joints / "joints_kr6.csv").string() + "'");
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("--server"), std::string::npos) << run.err;
+}
+
 TEST_F(CliServerTest, UnknownToolsAndAnAbsentServerAreClearErrors) {
   CliRun run = Tcpcal(*dir_, "tools show nobody nothing" + Server());
   EXPECT_EQ(run.code, 1);
@@ -428,10 +465,10 @@ TEST(Example, TheReadmeClientProgramCalibratesAFile) {
   const fs::path dir = TempDir("example");
   ServerProcess server(dir, {});
   ASSERT_FALSE(server.address().empty()) << server.log();
-  const std::string command =
-      std::string("'") + TCPCAL_EXAMPLE + "' " + server.address() + " '" +
-      (kDatasets / "four_point.csv").string() + "' >'" +
-      (dir / "example.out").string() + "' 2>&1";
+  const std::string command = std::string("'") + TCPCAL_EXAMPLE + "' " +
+                              server.address() + " '" +
+                              (kDatasets / "four_point.csv").string() + "' >'" +
+                              (dir / "example.out").string() + "' 2>&1";
   const int status = std::system(command.c_str());
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
       << Slurp(dir / "example.out");

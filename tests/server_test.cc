@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "client/client.h"
+#include "client/robot_model_file.h"
 #include "server/convert.h"
 #include "standard/health.grpc.pb.h"
 
@@ -553,6 +554,100 @@ TEST_F(ServerTest, EchoReturnsTheRequest) {
   absl::StatusOr<v1::CalibrateRequest> echoed = client_->Echo(request);
   ASSERT_TRUE(echoed.ok()) << echoed.status();
   EXPECT_TRUE(MessageDifferencer::Equals(request, *echoed));
+}
+
+// A joint-angle log and its robot model from ../shared/datasets/joints.
+struct JointLog {
+  std::vector<v1::CalibrateRequest> requests;
+  v1::RobotModel model;
+};
+
+JointLog ReadJointLog(const std::string& log, const std::string& model) {
+  JointLog out;
+  out.requests = Requests(kDatasets / "joints" / log);
+  absl::StatusOr<v1::RobotModel> read =
+      ReadRobotModelFile((kDatasets / "joints" / "robots" / model).string());
+  EXPECT_TRUE(read.ok()) << read.status();
+  if (read.ok()) out.model = *read;
+  return out;
+}
+
+TEST_F(ServerTest, JointLogsByModelNameGiveTheInlineModelsResult) {
+  Start();
+  for (const auto& [log, model] :
+       std::vector<std::pair<std::string, std::string>>{
+           {"joints_ur5e.csv", "ur5e.dh.json"},
+           {"joints_kr6.csv", "kr6r900sixx.urdf"}}) {
+    JointLog joints = ReadJointLog(log, model);
+    ASSERT_FALSE(joints.requests.empty());
+    absl::StatusOr<v1::RobotModelRecord> saved =
+        client_->SaveRobotModel("cell-" + model, joints.model, "bundled");
+    ASSERT_TRUE(saved.ok()) << saved.status();
+    EXPECT_EQ(saved->revision(), 1);
+    for (v1::CalibrateRequest request : joints.requests) {
+      v1::Problem inline_model = request.problem();
+      *inline_model.mutable_robot_model() = joints.model;
+      const v1::Result local = SolveProblem(inline_model);
+      ASSERT_EQ(local.status(), v1::STATUS_OK) << local.message();
+      request.mutable_problem()->set_robot_model_name("cell-" + model);
+      absl::StatusOr<v1::CalibrateResponse> remote =
+          client_->Calibrate(request);
+      ASSERT_TRUE(remote.ok()) << remote.status();
+      EXPECT_TRUE(MessageDifferencer::Equals(local, remote->result())) << log;
+    }
+  }
+  absl::StatusOr<std::vector<v1::RobotModelRecord>> listed =
+      client_->ListRobotModels();
+  ASSERT_TRUE(listed.ok()) << listed.status();
+  ASSERT_EQ(listed->size(), 2u);
+  EXPECT_EQ((*listed)[0].name(), "cell-kr6r900sixx.urdf");
+  EXPECT_EQ((*listed)[0].model().joints_size(), 6);
+}
+
+TEST_F(ServerTest, RobotModelLibraryKeepsHistoryAndRefusesBadModels) {
+  Start();
+  JointLog joints = ReadJointLog("joints_ur5e.csv", "ur5e.dh.json");
+  ASSERT_TRUE(client_->SaveRobotModel("ur", joints.model, "first").ok());
+  v1::RobotModel bad = joints.model;
+  bad.mutable_joints(2)->set_axis_x(0);
+  bad.mutable_joints(2)->set_axis_y(0);
+  bad.mutable_joints(2)->set_axis_z(0);
+  absl::StatusOr<v1::RobotModelRecord> refused =
+      client_->SaveRobotModel("ur", bad);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.status().message().find("joints[2]"), std::string::npos)
+      << refused.status();
+  EXPECT_EQ(client_->SaveRobotModel("", joints.model).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  ASSERT_TRUE(client_->SaveRobotModel("ur", joints.model, "second").ok());
+  absl::StatusOr<v1::RobotModelRecord> deleted =
+      client_->DeleteRobotModel("ur", "retired");
+  ASSERT_TRUE(deleted.ok()) << deleted.status();
+  EXPECT_TRUE(deleted->deleted());
+  EXPECT_EQ(client_->GetRobotModel("ur").status().code(),
+            absl::StatusCode::kNotFound);
+  absl::StatusOr<std::vector<v1::RobotModelRecord>> history =
+      client_->RobotModelHistory("ur");
+  ASSERT_TRUE(history.ok()) << history.status();
+  ASSERT_EQ(history->size(), 3u);
+  EXPECT_EQ((*history)[0].note(), "first");
+  EXPECT_EQ((*history)[1].note(), "second");
+  EXPECT_TRUE((*history)[2].deleted());
+
+  // A problem naming a model the library does not have.
+  v1::CalibrateRequest request = joints.requests.at(0);
+  request.mutable_problem()->set_robot_model_name("ur");
+  absl::StatusOr<v1::CalibrateResponse> unknown = client_->Calibrate(request);
+  EXPECT_EQ(unknown.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(unknown.status().message().find("robot_model_name"),
+            std::string::npos)
+      << unknown.status();
+  absl::Status status;
+  std::vector<v1::CalibrateResponse> batch =
+      Batch({request, Requests(kDatasets / "four_point.csv")[0]}, &status);
+  ASSERT_TRUE(status.ok()) << status;
+  EXPECT_EQ(batch[0].result().status(), v1::STATUS_INVALID_INPUT);
+  EXPECT_EQ(batch[1].result().status(), v1::STATUS_OK);
 }
 
 TEST(ServerStart, AnUnopenableDatabaseIsAClearError) {
