@@ -778,7 +778,17 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   } else {
     weights.assign(pairwise ? model.pairs.size() : model.rows.size(), 1.0);
   }
+  // Plain least squares keeps every pose in its estimate, so its noise is
+  // estimated from every pose too: an inlier-only sigma would understate
+  // the spread of an estimate that flagged outliers still pull on.
+  const std::vector<double> estimate_norms = norms;
   flag_outliers();
+  if (options.loss == LossType::kNone && !sigma_given) {
+    double sum = 0.0;
+    for (double e : estimate_norms) sum += e * e;
+    const int dof = 3 * pose_count - unknowns;
+    if (dof > 0) sigma = std::sqrt(sum / dof);
+  }
   result.sigma_estimated = !sigma_given;
 
   // Information and covariance of the final estimate, with the weights it

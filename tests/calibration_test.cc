@@ -844,6 +844,34 @@ TEST(LossNone, MatchesClosedFormLeastSquaresOnCleanData) {
   EXPECT_NEAR(result.max_residual_mm, max, kExactMm);
 }
 
+TEST(LossNone, WithOutliersSigmaComesFromEveryPoseItUses) {
+  // Least squares keeps the mis-touches in its estimate, so the noise behind
+  // its covariance is estimated from every pose; the flags still use the
+  // inliers' spread. (An inlier-only sigma made the covariance of this case
+  // several times too small: tcpcal-bench sweep measured a calibration of
+  // 6-9 at 5-30% outliers.)
+  SyntheticSpec spec;
+  spec.poses_per_group = 40;
+  spec.sigma_mm = 0.1;
+  spec.outlier_fraction = 0.15;
+  const SyntheticProblem s = Make(spec, 901);
+  const LinearSolution linear = SolveLinear(s.problem);
+  const SolveResult result = Solve(s.problem, WithLoss(LossType::kNone));
+  ASSERT_EQ(result.status, SolveStatus::kOk) << result.message;
+  EXPECT_FALSE(result.outliers.empty());
+  const int m = static_cast<int>(s.problem.poses.size());
+  double sum2 = 0.0;
+  for (int i = 0; i < m; ++i)
+    sum2 += linear.residual_mm[i] * linear.residual_mm[i];
+  const double all_pose_sigma = std::sqrt(sum2 / (3 * m - linear.unknowns));
+  EXPECT_NEAR(result.sigma_mm, all_pose_sigma, 1e-9 * all_pose_sigma);
+  EXPECT_GT(result.sigma_mm, 3.0 * spec.sigma_mm);
+  // The covariance now covers the outliers' pull on the estimate.
+  EXPECT_LE(ChiSquare(result.tcp_in_flange - s.tcp_in_flange,
+                      result.tcp_covariance_mm2),
+            kChiSquare3Dof999);
+}
+
 // ---------------------------------------------------------------------------
 // Covariance.
 
