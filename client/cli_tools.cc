@@ -264,7 +264,8 @@ std::string ModelDetails(const v1::RobotModelRecord& r) {
       &out,
       "source     %s\nbase link  %s\nflange     %s\n"
       "joints     %d%s\n",
-      m.source(), m.base_link(), m.flange_link(), m.joints_size(),
+      m.source(), m.base_link().empty() ? "-" : m.base_link(),
+      m.flange_link().empty() ? "-" : m.flange_link(), m.joints_size(),
       m.couplings_size() > 0
           ? absl::StrCat(", ", m.couplings_size(), " coupling(s)")
           : "");
