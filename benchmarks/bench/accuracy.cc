@@ -22,6 +22,7 @@
 #include "benchmarks/bench/report.h"
 #include "benchmarks/bench/subcommands.h"
 #include "client/approach_log.h"
+#include "client/robot_model_file.h"
 #include "server/convert.h"
 
 namespace tcpcal::bench {
@@ -218,6 +219,34 @@ bool HasReferencePoses(const v1::Problem& p) {
   return false;
 }
 
+// A joint-angle log's robot model, from the `--robot-model FILE` (and
+// `--base-link` / `--flange-link`) of the NAME.args file beside it, the
+// convention of ../shared/datasets (FILE relative to the log's folder).
+absl::StatusOr<v1::RobotModel> RobotModelFromArgs(const fs::path& log) {
+  const fs::path args_path =
+      log.parent_path() / (log.stem().string() + ".args");
+  std::ifstream in(args_path);
+  std::vector<std::string> words;
+  for (std::string word; in >> word;) words.push_back(word);
+  std::string model;
+  RobotModelFileOptions links;
+  for (size_t i = 0; i + 1 < words.size(); ++i) {
+    if (words[i] == "--robot-model") model = words[i + 1];
+    if (words[i] == "--base-link") links.base_link = words[i + 1];
+    if (words[i] == "--flange-link") links.flange_link = words[i + 1];
+  }
+  if (model.empty()) {
+    return absl::InvalidArgumentError(
+        log.string() +
+        ": a joint-angle log needs its robot model: put "
+        "`--robot-model FILE` in " +
+        args_path.string());
+  }
+  fs::path model_path(model);
+  if (model_path.is_relative()) model_path = log.parent_path() / model_path;
+  return ReadRobotModelFile(model_path.string(), links);
+}
+
 FileRun ReadFile(const std::string& name, const fs::path& path,
                  const std::optional<Eigen::Vector3d>& reference_flag,
                  const std::map<std::string, Eigen::Vector3d>& published) {
@@ -239,6 +268,16 @@ FileRun ReadFile(const std::string& name, const fs::path& path,
   if (!log.ok()) {
     f.error = std::string(log.status().message());
     return f;
+  }
+  if (log->joint_count > 0) {
+    absl::StatusOr<v1::RobotModel> model = RobotModelFromArgs(path);
+    if (!model.ok()) {
+      f.error = std::string(model.status().message());
+      return f;
+    }
+    for (LogProblem& lp : log->problems) {
+      *lp.problem.mutable_robot_model() = *model;
+    }
   }
   for (LogProblem& lp : log->problems) {
     ProblemRun run;
