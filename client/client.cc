@@ -147,6 +147,14 @@ absl::StatusOr<LogRequests> ReadLogRequests(const std::string& path) {
 Client::Client(ClientOptions options) : options_(std::move(options)) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(options_.max_receive_bytes);
+  // Reconnect on the same schedule as the retries below, not gRPC's own
+  // (1 s and up), which would fail every retry of a server that is just
+  // coming up.
+  const int initial = static_cast<int>(options_.initial_backoff.count());
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, initial);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, initial);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS,
+              static_cast<int>(options_.max_backoff.count()));
   channel_ = grpc::CreateCustomChannel(
       options_.address, grpc::InsecureChannelCredentials(), args);
   calibration_ = v1::CalibrationService::NewStub(channel_);
@@ -204,9 +212,28 @@ absl::StatusOr<v1::CalibrateResponse> Client::Calibrate(
 absl::Status Client::CalibrateBatch(
     const std::vector<v1::CalibrateRequest>& requests,
     const ResultCallback& on_result, const StreamOptions& options) {
-  size_t next = 0;
-  return Stream(FromVector(requests, &next), on_result, options,
-                StreamTimeout(options, requests.size()));
+  // A stream that failed UNAVAILABLE before any answer (the server not up
+  // yet, say) is sent again, like the unary calls, unless it saves.
+  bool saves = false;
+  for (const v1::CalibrateRequest& r : requests) saves |= r.save().save();
+  std::chrono::milliseconds backoff = options_.initial_backoff;
+  for (int attempt = 1;; ++attempt) {
+    size_t next = 0;
+    int64_t answered = 0;
+    const absl::Status status = Stream(
+        FromVector(requests, &next),
+        [&](int64_t index, v1::CalibrateResponse&& response) {
+          ++answered;
+          on_result(index, std::move(response));
+        },
+        options, StreamTimeout(options, requests.size()));
+    if (status.code() != absl::StatusCode::kUnavailable || answered > 0 ||
+        saves || attempt >= options_.max_attempts) {
+      return status;
+    }
+    std::this_thread::sleep_for(backoff);
+    backoff = std::min(options_.max_backoff, 2 * backoff);
+  }
 }
 
 absl::Status Client::CalibrateStream(

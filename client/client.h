@@ -89,7 +89,9 @@ class Client {
   // Streams requests through CalibrateBatch. on_result(index, response) is
   // called on this thread for each answer as it arrives (not in request
   // order). OK when every request was answered; otherwise the stream's
-  // error, after the answers that did arrive.
+  // error, after the answers that did arrive. A stream that is UNAVAILABLE
+  // before its first answer is retried as the unary calls are, unless a
+  // request saves.
   using ResultCallback =
       std::function<void(int64_t index, v1::CalibrateResponse&& response)>;
   absl::Status CalibrateBatch(const std::vector<v1::CalibrateRequest>& requests,

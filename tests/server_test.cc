@@ -664,6 +664,58 @@ TEST(ServerStart, AnUnopenableDatabaseIsAClearError) {
   fs::remove_all(dir);
 }
 
+TEST(ServerStart, RetriesReachAServerThatComesUpLate) {
+  const fs::path dir = TempDir("late");
+  ServerConfig config;
+  config.listen = "127.0.0.1:0";
+  config.db_path = (dir / "tools.db").string();
+  // Find a free port, then free it again.
+  int port = 0;
+  {
+    absl::StatusOr<std::unique_ptr<Server>> probe = Server::Start(config);
+    ASSERT_TRUE(probe.ok()) << probe.status();
+    port = (*probe)->port();
+  }
+  config.listen = "127.0.0.1:" + std::to_string(port);
+  ClientOptions options;
+  options.address = config.listen;
+  options.initial_backoff = std::chrono::milliseconds(50);
+  options.max_attempts = 8;  // 50 + 100 + ... + 2000 ms: over 4 s of retries
+  Client client(options);
+  const v1::CalibrateRequest request =
+      Requests(kDatasets / "four_point.csv").at(0);
+  std::unique_ptr<Server> server;
+  std::thread starter([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    absl::StatusOr<std::unique_ptr<Server>> started = Server::Start(config);
+    ASSERT_TRUE(started.ok()) << started.status();
+    server = *std::move(started);
+  });
+  absl::StatusOr<v1::CalibrateResponse> unary = client.Calibrate(request);
+  starter.join();
+  ASSERT_TRUE(unary.ok()) << unary.status();
+  EXPECT_EQ(unary->result().status(), v1::STATUS_OK);
+  server.reset();
+
+  // The same for a batch stream.
+  Client batch_client(options);
+  std::thread restarter([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    absl::StatusOr<std::unique_ptr<Server>> started = Server::Start(config);
+    ASSERT_TRUE(started.ok()) << started.status();
+    server = *std::move(started);
+  });
+  int answered = 0;
+  const absl::Status stream = batch_client.CalibrateBatch(
+      {request, request},
+      [&](int64_t, v1::CalibrateResponse&&) { ++answered; });
+  restarter.join();
+  EXPECT_TRUE(stream.ok()) << stream;
+  EXPECT_EQ(answered, 2);
+  server.reset();
+  fs::remove_all(dir);
+}
+
 TEST(ServerStart, AnUnreachableServerIsAStatusNotACrash) {
   ClientOptions options;
   options.address = "127.0.0.1:1";  // nothing listens on port 1
