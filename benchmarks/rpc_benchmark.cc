@@ -13,6 +13,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -20,8 +21,11 @@
 #include <vector>
 
 #include "client/client.h"
+#include "client/robot_model_file.h"
 #include "glog/logging.h"
+#include "server/convert.h"
 #include "server/server.h"
+#include "solver/kinematics.h"
 
 namespace tcpcal {
 namespace {
@@ -34,7 +38,40 @@ struct Env {
   // Eight-pose problems: windows of eight of the twelve poses of
   // twelve_noisy.csv, so consecutive requests differ.
   std::vector<v1::CalibrateRequest> eight;
+  // joints_ur5e.csv as a cell sends it (joints and the name of a model kept
+  // in the server's library), and the same poses as flange poses.
+  v1::CalibrateRequest joints;
+  v1::CalibrateRequest joint_poses;
 };
+
+// The flange poses of a joint-angle problem, by the model's kinematics.
+v1::Problem AsFlangePoses(const v1::Problem& joints,
+                          const v1::RobotModel& model) {
+  KinematicChain chain;
+  if (!ChainFromProto(model, &chain).ok()) std::exit(1);
+  v1::Problem poses = joints;
+  poses.clear_robot_model_name();
+  for (v1::Pose& pose : *poses.mutable_poses()) {
+    std::vector<double> q(chain.joints.size());
+    if (!ModelJointValues(chain, pose.joints().data(), pose.joints_size(),
+                          q.data())) {
+      std::exit(1);
+    }
+    Eigen::Matrix3d rotation;
+    Eigen::Vector3d position;
+    ForwardKinematics(chain, q.data(), &rotation, &position);
+    const Eigen::Quaterniond quaternion(rotation);
+    pose.clear_joints();
+    pose.mutable_position()->set_x(position.x());
+    pose.mutable_position()->set_y(position.y());
+    pose.mutable_position()->set_z(position.z());
+    pose.mutable_quaternion()->set_w(quaternion.w());
+    pose.mutable_quaternion()->set_x(quaternion.x());
+    pose.mutable_quaternion()->set_y(quaternion.y());
+    pose.mutable_quaternion()->set_z(quaternion.z());
+  }
+  return poses;
+}
 
 Env& GetEnv() {
   static Env* env = [] {
@@ -68,6 +105,23 @@ Env& GetEnv() {
             twelve.poses((offset + k) % twelve.poses_size());
       }
     }
+    const std::string joints_dir =
+        std::string(TCPCAL_SHARED_DIR) + "/datasets/joints";
+    absl::StatusOr<LogRequests> joint_log =
+        ReadLogRequests(joints_dir + "/joints_ur5e.csv");
+    absl::StatusOr<v1::RobotModel> model =
+        ReadRobotModelFile(joints_dir + "/robots/ur5e.dh.json");
+    ClientOptions options;
+    options.address = e->server->address();
+    if (!joint_log.ok() || joint_log->requests.empty() || !model.ok() ||
+        !Client(options).SaveRobotModel("ur5e", *model).ok()) {
+      std::fprintf(stderr, "cannot set up the joint-angle case\n");
+      std::exit(1);
+    }
+    e->joints = joint_log->requests[0];
+    e->joints.mutable_problem()->set_robot_model_name("ur5e");
+    *e->joint_poses.mutable_problem() =
+        AsFlangePoses(e->joints.problem(), *model);
     return e;
   }();
   return *env;
@@ -103,11 +157,10 @@ void BM_Unary(benchmark::State& state) {
   for (auto _ : state) {
     const v1::CalibrateRequest& request = env.eight[i++ % env.eight.size()];
     const Clock::time_point start = Clock::now();
-    const bool ok = kEcho ? client.Echo(request).ok()
-                          : client.Calibrate(request).ok();
-    us.push_back(
-        std::chrono::duration<double, std::micro>(Clock::now() - start)
-            .count());
+    const bool ok =
+        kEcho ? client.Echo(request).ok() : client.Calibrate(request).ok();
+    us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - start)
+                     .count());
     if (!ok) {
       state.SkipWithError("call failed");
       break;
@@ -132,10 +185,8 @@ void BM_Stream(benchmark::State& state) {
     const absl::Status status =
         kEcho ? client.EchoBatch(requests)
               : client.CalibrateBatch(
-                    requests,
-                    [&](int64_t, v1::CalibrateResponse&& response) {
-                      answered += response.result().status() ==
-                                  v1::STATUS_OK;
+                    requests, [&](int64_t, v1::CalibrateResponse&& response) {
+                      answered += response.result().status() == v1::STATUS_OK;
                     });
     if (!status.ok()) {
       state.SkipWithError(status.ToString().c_str());
@@ -144,6 +195,40 @@ void BM_Stream(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
+
+// joints_ur5e.csv through the server: the cell's way (joints and a model
+// name, forward kinematics on the server) against the same poses sent as
+// flange poses.
+template <bool kJoints>
+void BM_JointLog(benchmark::State& state) {
+  Env& env = GetEnv();
+  Client client = MakeClient();
+  const std::vector<v1::CalibrateRequest> requests(
+      state.range(0), kJoints ? env.joints : env.joint_poses);
+  for (auto _ : state) {
+    int ok = 0;
+    const absl::Status status = client.CalibrateBatch(
+        requests, [&](int64_t, v1::CalibrateResponse&& response) {
+          ok += response.result().status() == v1::STATUS_OK;
+        });
+    if (!status.ok() || ok != state.range(0)) {
+      state.SkipWithError("not every problem solved");
+      break;
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+
+BENCHMARK_TEMPLATE(BM_JointLog, true)
+    ->Name("BM_JointLogByModelName")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Arg(5000);
+BENCHMARK_TEMPLATE(BM_JointLog, false)
+    ->Name("BM_JointLogAsFlangePoses")
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Arg(5000);
 
 BENCHMARK_TEMPLATE(BM_Unary, true)
     ->Name("BM_EchoUnary")

@@ -393,17 +393,37 @@ CalibrationServiceImpl::CalibrationServiceImpl(WorkPool* solver,
       models_(models),
       limits_(limits) {}
 
-absl::StatusOr<v1::RobotModel> CalibrationServiceImpl::LookUpModel(
-    const std::string& name) {
+constexpr std::chrono::seconds kModelCacheTtl{1};
+
+absl::StatusOr<std::shared_ptr<const v1::RobotModel>>
+CalibrationServiceImpl::LookUpModel(const std::string& name) {
+  const auto now = std::chrono::steady_clock::now();
+  {
+    std::lock_guard<std::mutex> lock(model_cache_mu_);
+    auto it = model_cache_.find(name);
+    if (it != model_cache_.end() && now - it->second.fetched < kModelCacheTtl) {
+      return it->second.model;
+    }
+  }
   absl::StatusOr<RobotModelEntry> entry = models_->GetModel(name);
-  if (!entry.ok()) return entry.status();
-  v1::RobotModel model;
-  if (!model.ParseFromString(entry->model)) {
+  if (!entry.ok()) {
+    ForgetModel(name);
+    return entry.status();
+  }
+  auto model = std::make_shared<v1::RobotModel>();
+  if (!model->ParseFromString(entry->model)) {
     return absl::DataLossError(absl::StrCat("robot model '", name,
                                             "' revision ", entry->revision,
                                             " does not parse"));
   }
+  std::lock_guard<std::mutex> lock(model_cache_mu_);
+  model_cache_[name] = CachedModel{model, now};
   return model;
+}
+
+void CalibrationServiceImpl::ForgetModel(const std::string& name) {
+  std::lock_guard<std::mutex> lock(model_cache_mu_);
+  model_cache_.erase(name);
 }
 
 v1::Result CalibrationServiceImpl::Solve(const v1::Problem& problem,
@@ -417,14 +437,14 @@ v1::Result CalibrationServiceImpl::Solve(const v1::Problem& problem,
   if (problem.robot_model_name().empty() || problem.has_robot_model()) {
     return SolveProblem(problem, cancel);
   }
-  absl::StatusOr<v1::RobotModel> model =
+  absl::StatusOr<std::shared_ptr<const v1::RobotModel>> model =
       LookUpModel(problem.robot_model_name());
   if (!model.ok()) {
     return InvalidInputResult(
         problem, absl::StrCat("robot_model_name: ", model.status().message()));
   }
   v1::Problem resolved = problem;
-  *resolved.mutable_robot_model() = *std::move(model);
+  *resolved.mutable_robot_model() = **model;
   return SolveProblem(resolved, cancel);
 }
 
@@ -685,6 +705,7 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::DeleteRobotModel(
     *what = request->name();
     absl::StatusOr<RobotModelEntry> entry =
         models_->DeleteModel(request->name(), request->note());
+    ForgetModel(request->name());
     if (!entry.ok()) return ToGrpcStatus(entry.status());
     absl::StrAppend(what, " revision ", entry->revision);
     *response = ModelRecord(*entry);

@@ -4,7 +4,12 @@
 #define TCPCAL_SERVER_SERVICE_H_
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <unordered_map>
 
 #include "server/store.h"
 #include "server/work_pool.h"
@@ -98,14 +103,26 @@ class CalibrationServiceImpl final
 
   WorkPool* const solver_;
   WorkPool* const library_;
-  // The library's current revision of a model, parsed.
-  absl::StatusOr<v1::RobotModel> LookUpModel(const std::string& name);
+  // The library's current revision of a model, parsed; from a cache that a
+  // save or delete through this server updates at once and that is read
+  // again from the store after kModelCacheTtl (another server sharing the
+  // database is seen that late).
+  absl::StatusOr<std::shared_ptr<const v1::RobotModel>> LookUpModel(
+      const std::string& name);
+  void ForgetModel(const std::string& name);
   // The solve of Handle, without the save.
   v1::Result Solve(const v1::Problem& problem, const std::atomic<bool>* cancel);
 
   ToolStore* const tools_;
   RobotModelStore* const models_;
   const ServiceLimits limits_;
+
+  struct CachedModel {
+    std::shared_ptr<const v1::RobotModel> model;
+    std::chrono::steady_clock::time_point fetched;
+  };
+  std::mutex model_cache_mu_;
+  std::unordered_map<std::string, CachedModel> model_cache_;
   std::atomic<int> active_streams_{0};
 };
 

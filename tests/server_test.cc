@@ -620,6 +620,12 @@ TEST_F(ServerTest, RobotModelLibraryKeepsHistoryAndRefusesBadModels) {
   EXPECT_EQ(client_->SaveRobotModel("", joints.model).status().code(),
             absl::StatusCode::kInvalidArgument);
   ASSERT_TRUE(client_->SaveRobotModel("ur", joints.model, "second").ok());
+  // Solving by name caches the model; deleting it must still take effect.
+  v1::CalibrateRequest by_name = joints.requests.at(0);
+  by_name.mutable_problem()->set_robot_model_name("ur");
+  absl::StatusOr<v1::CalibrateResponse> solved = client_->Calibrate(by_name);
+  ASSERT_TRUE(solved.ok()) << solved.status();
+  EXPECT_EQ(solved->result().status(), v1::STATUS_OK);
   absl::StatusOr<v1::RobotModelRecord> deleted =
       client_->DeleteRobotModel("ur", "retired");
   ASSERT_TRUE(deleted.ok()) << deleted.status();
