@@ -36,7 +36,7 @@ tcpcal_add_test(robot_model_file_test SOURCES robot_model_file_test.cc
 tcpcal_add_test(engine_test SOURCES engine_test.cc LIBS tcpcal::engine)
 tcpcal_add_test(datasets_test SOURCES datasets_test.cc
   LIBS tcpcal::client tcpcal::engine)
-tcpcal_add_test(cli_test SOURCES cli_test.cc LIBS tcpcal::proto)
+tcpcal_add_test(cli_test SOURCES cli_test.cc LIBS tcpcal::proto tcpcal::testing)
 add_dependencies(cli_test tcpcal)
 
 # The tool library and robot-model store (real SQLite files in a temp dir).
@@ -53,7 +53,7 @@ tcpcal_add_test(server_test SOURCES server_test.cc
 
 # tcpcal-server as a process (signals, restarts) and the CLI against it.
 tcpcal_add_test(server_process_test SOURCES server_process_test.cc
-  LIBS tcpcal::rpc_client tcpcal_test_health SQLite::SQLite3)
+  LIBS tcpcal::rpc_client tcpcal::testing tcpcal_test_health SQLite::SQLite3)
 target_compile_definitions(server_process_test PRIVATE
   TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>"
   TCPCAL_EXAMPLE="$<TARGET_FILE:calibrate_file>")
@@ -70,7 +70,7 @@ set_tests_properties(python_client_test PROPERTIES TIMEOUT 120)
 
 # Joint-angle logs through the engine edge and the binary.
 tcpcal_add_test(joint_log_test SOURCES joint_log_test.cc
-  LIBS tcpcal::client tcpcal::engine)
+  LIBS tcpcal::client tcpcal::engine tcpcal::testing)
 add_dependencies(joint_log_test tcpcal)
 
 # The shared yardsticks (../shared/tools) on the CLI: every dataset within its

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "tcpcal/v1/calibration.pb.h"
+#include "tests/support/command.h"
 
 namespace {
 
@@ -18,33 +19,11 @@ namespace fs = std::filesystem;
 
 const std::string kDatasets = std::string(TCPCAL_SHARED_DIR) + "/datasets";
 
-struct CliRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using CliRun = tcpcal::testing::CommandRun;
+using tcpcal::testing::ReadFile;
 
 CliRun Tcpcal(const std::string& args) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("tcpcal_cli_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string command = std::string("'") + TCPCAL_CLI + "' " + args +
-                              " >'" + (dir / "out").string() + "' 2>'" +
-                              (dir / "err").string() + "' </dev/null";
-  const int status = std::system(command.c_str());
-  CliRun run;
-  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  run.out = Slurp(dir / "out");
-  run.err = Slurp(dir / "err");
-  fs::remove_all(dir);
-  return run;
+  return tcpcal::testing::RunCommand(TCPCAL_CLI, args);
 }
 
 tcpcal::v1::BatchResponse ParseJson(const std::string& json) {

@@ -23,6 +23,7 @@
 #include "client/approach_log.h"
 #include "client/robot_model_file.h"
 #include "server/convert.h"
+#include "tests/support/command.h"
 
 namespace tcpcal {
 namespace {
@@ -36,13 +37,6 @@ constexpr double kChi2P001 = 16.27;
 
 bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
-}
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // A scratch folder for this test binary's files, removed at exit.
@@ -115,7 +109,7 @@ TEST(JointPoses, BecomeFlangePosesByForwardKinematics) {
 
 TEST(JointPoses, AJointLogSolvesLikeTheSameLogGivenAsPoses) {
   // The kr6 log, and the same poses written as x,y,z + rotation matrix.
-  const std::string csv = Slurp(kJoints + "/joints_kr6.csv");
+  const std::string csv = testing::ReadFile(kJoints + "/joints_kr6.csv");
   absl::StatusOr<ApproachLog> log = ParseApproachLog(csv, "kr6.csv");
   ASSERT_TRUE(log.ok());
   v1::Problem joints = log->problems.at(0).problem;
@@ -201,23 +195,10 @@ TEST(JointPoses, ABrokenInlineModelNamesItsField) {
 
 // ------------------------------------------------------------ the binary ----
 
-struct CliRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
+using CliRun = testing::CommandRun;
 
 CliRun Tcpcal(const std::string& args) {
-  const fs::path dir = Scratch();
-  const std::string command = std::string("'") + TCPCAL_CLI + "' " + args +
-                              " >'" + (dir / "out").string() + "' 2>'" +
-                              (dir / "err").string() + "' </dev/null";
-  const int status = std::system(command.c_str());
-  CliRun run;
-  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  run.out = Slurp(dir / "out");
-  run.err = Slurp(dir / "err");
-  return run;
+  return testing::RunCommand(TCPCAL_CLI, args);
 }
 
 v1::BatchResponse ParseResponse(const std::string& json) {
@@ -234,7 +215,7 @@ void Truth(const std::string& name, Eigen::Vector3d* tcp,
            Eigen::Matrix3d* crlb) {
   google::protobuf::Struct doc;
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(
-                  Slurp(kJoints + "/" + name + ".truth.json"), &doc)
+                  testing::ReadFile(kJoints + "/" + name + ".truth.json"), &doc)
                   .ok());
   const auto& t = doc.fields()
                       .at("problems")
@@ -249,11 +230,11 @@ void Truth(const std::string& name, Eigen::Vector3d* tcp,
   for (int k = 0; k < 9; ++k) (*crlb)(k / 3, k % 3) = c[k].number_value();
 }
 
-class JointDatasetCli : public testing::TestWithParam<std::string> {};
+class JointDatasetCli : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(JointDatasetCli, SolvesWithinTheChiSquareBound) {
   // The .args file holds the robot model relative to the log's folder.
-  std::string args = Slurp(kJoints + "/" + GetParam() + ".args");
+  std::string args = testing::ReadFile(kJoints + "/" + GetParam() + ".args");
   const size_t model = args.find("robots/");
   ASSERT_NE(model, std::string::npos) << args;
   args.insert(model, kJoints + "/");
@@ -275,7 +256,7 @@ TEST_P(JointDatasetCli, SolvesWithinTheChiSquareBound) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shared, JointDatasetCli,
-                         testing::Values("joints_ur5e", "joints_kr6"));
+                         ::testing::Values("joints_ur5e", "joints_kr6"));
 
 TEST(JointLogCli, WithoutARobotModelIsRefused) {
   const CliRun run = Tcpcal("solve " + kJoints + "/joints_kr6.csv");

@@ -26,6 +26,7 @@
 
 #include "client/client.h"
 #include "standard/health.grpc.pb.h"
+#include "tests/support/command.h"
 
 namespace tcpcal {
 namespace {
@@ -42,13 +43,6 @@ fs::path TempDir(const std::string& name) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
-}
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // tcpcal-server started with --listen 127.0.0.1:0; the bound address is read
@@ -105,7 +99,7 @@ class ServerProcess {
   }
 
   const std::string& address() const { return address_; }
-  std::string log() const { return Slurp(log_); }
+  std::string log() const { return testing::ReadFile(log_); }
 
   void Signal(int signal) { kill(pid_, signal); }
 
@@ -278,25 +272,13 @@ TEST(ServerProcess, BadFlagsAndAnUnusableDatabaseExitNonZero) {
 }
 
 // The tcpcal CLI against the server.
-struct CliRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
+using CliRun = testing::CommandRun;
 
-CliRun Tcpcal(const fs::path& dir, const std::string& args) {
-  const std::string command = std::string("'") + TCPCAL_CLI + "' " + args +
-                              " >'" + (dir / "cli.out").string() + "' 2>'" +
-                              (dir / "cli.err").string() + "' </dev/null";
-  const int status = std::system(command.c_str());
-  CliRun run;
-  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  run.out = Slurp(dir / "cli.out");
-  run.err = Slurp(dir / "cli.err");
-  return run;
+CliRun Tcpcal(const std::string& args) {
+  return testing::RunCommand(TCPCAL_CLI, args);
 }
 
-class CliServerTest : public testing::Test {
+class CliServerTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new fs::path(TempDir("cli"));
@@ -333,8 +315,8 @@ TEST_F(CliServerTest, SolveGivesTheLocalOutputForEveryDataset) {
     for (const std::string format : {"json", "text"}) {
       const std::string args =
           "solve --quiet --format " + format + " '" + csv.string() + "'";
-      const CliRun local = Tcpcal(*dir_, args);
-      const CliRun remote = Tcpcal(*dir_, args + Server());
+      const CliRun local = Tcpcal(args);
+      const CliRun remote = Tcpcal(args + Server());
       EXPECT_EQ(remote.code, local.code) << csv << "\n" << remote.err;
       EXPECT_EQ(remote.out, local.out) << csv << " " << format;
     }
@@ -346,8 +328,8 @@ TEST_F(CliServerTest, BadInputGivesTheLocalOutput) {
     if (entry.path().extension() != ".csv") continue;
     const std::string args =
         "solve --quiet --format json '" + entry.path().string() + "'";
-    const CliRun local = Tcpcal(*dir_, args);
-    const CliRun remote = Tcpcal(*dir_, args + Server());
+    const CliRun local = Tcpcal(args);
+    const CliRun remote = Tcpcal(args + Server());
     EXPECT_EQ(remote.code, local.code) << entry.path() << "\n" << remote.err;
     EXPECT_EQ(remote.out, local.out) << entry.path();
     EXPECT_EQ(remote.err, local.err) << entry.path();
@@ -356,12 +338,12 @@ TEST_F(CliServerTest, BadInputGivesTheLocalOutput) {
 
 TEST_F(CliServerTest, SaveThenToolsListShowHistoryDelete) {
   const std::string csv = (kDatasets / "twelve_noisy.csv").string();
-  CliRun run = Tcpcal(
-      *dir_, "solve --save --note 'first touch-up' '" + csv + "'" + Server());
+  CliRun run =
+      Tcpcal("solve --save --note 'first touch-up' '" + csv + "'" + Server());
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_NE(run.err.find("saved revision 1"), std::string::npos) << run.err;
   // The log names its robot and tool; find them from the list.
-  run = Tcpcal(*dir_, "tools list --format json" + Server());
+  run = Tcpcal("tools list --format json" + Server());
   ASSERT_EQ(run.code, 0) << run.err;
   v1::ListToolsResponse listed;
   ASSERT_TRUE(
@@ -372,29 +354,28 @@ TEST_F(CliServerTest, SaveThenToolsListShowHistoryDelete) {
   const std::string tool = listed.tools(0).tool();
   EXPECT_EQ(listed.tools(0).note(), "first touch-up");
 
-  run = Tcpcal(*dir_, "solve --save '" + csv + "'" + Server());
+  run = Tcpcal("solve --save '" + csv + "'" + Server());
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_NE(run.err.find("saved revision 2, drift 0.000 mm"), std::string::npos)
       << run.err;
 
-  run = Tcpcal(*dir_, "tools list" + Server());
+  run = Tcpcal("tools list" + Server());
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_NE(run.out.find(robot), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("SAVED (UTC)"), std::string::npos) << run.out;
 
-  run = Tcpcal(*dir_, "tools show " + robot + " " + tool + Server());
+  run = Tcpcal("tools show " + robot + " " + tool + Server());
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_NE(run.out.find("revision   2"), std::string::npos) << run.out;
 
-  run = Tcpcal(*dir_, "tools delete " + robot + " " + tool + " --note retired" +
-                          Server());
+  run = Tcpcal("tools delete " + robot + " " + tool + " --note retired" +
+               Server());
   ASSERT_EQ(run.code, 0) << run.err;
-  run = Tcpcal(*dir_, "tools show " + robot + " " + tool + Server());
+  run = Tcpcal("tools show " + robot + " " + tool + Server());
   EXPECT_EQ(run.code, 1);
   EXPECT_NE(run.err.find(tool), std::string::npos) << run.err;
 
-  run = Tcpcal(*dir_,
-               "tools history --format json " + robot + " " + tool + Server());
+  run = Tcpcal("tools history --format json " + robot + " " + tool + Server());
   ASSERT_EQ(run.code, 0) << run.err;
   v1::ToolHistoryResponse history;
   ASSERT_TRUE(
@@ -413,50 +394,49 @@ TEST_F(CliServerTest, JointLogsByModelNameGiveTheLocalOutput) {
            {"joints_ur5e.csv", "ur5e.dh.json"},
            {"joints_kr6.csv", "kr6r900sixx.urdf"}}) {
     const std::string model_path = (joints / "robots" / model).string();
-    CliRun run = Tcpcal(*dir_, "models save cli-" + model + " '" + model_path +
-                                   "' --note bundled" + Server());
+    CliRun run = Tcpcal("models save cli-" + model + " '" + model_path +
+                        "' --note bundled" + Server());
     ASSERT_EQ(run.code, 0) << run.err;
     EXPECT_NE(run.out.find("revision   1"), std::string::npos) << run.out;
     const std::string csv = "'" + (joints / log).string() + "'";
-    const CliRun local =
-        Tcpcal(*dir_, "solve --quiet --format json --robot-model '" +
-                          model_path + "' " + csv);
+    const CliRun local = Tcpcal("solve --quiet --format json --robot-model '" +
+                                model_path + "' " + csv);
     const CliRun remote =
-        Tcpcal(*dir_, "solve --quiet --format json --robot-model-name cli-" +
-                          model + " " + csv + Server());
+        Tcpcal("solve --quiet --format json --robot-model-name cli-" + model +
+               " " + csv + Server());
     ASSERT_EQ(local.code, 0) << local.err;
     EXPECT_EQ(remote.code, 0) << remote.err;
     EXPECT_EQ(remote.out, local.out) << log;
   }
-  CliRun run = Tcpcal(*dir_, "models list" + Server());
+  CliRun run = Tcpcal("models list" + Server());
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_NE(run.out.find("cli-ur5e.dh.json"), std::string::npos) << run.out;
-  run = Tcpcal(*dir_, "models show nothing-like-it" + Server());
+  run = Tcpcal("models show nothing-like-it" + Server());
   EXPECT_EQ(run.code, 1);
   EXPECT_NE(run.err.find("nothing-like-it"), std::string::npos) << run.err;
-  run = Tcpcal(*dir_, "models save x /nonexistent.urdf" + Server());
+  run = Tcpcal("models save x /nonexistent.urdf" + Server());
   EXPECT_EQ(run.code, 2);
   EXPECT_NE(run.err.find("/nonexistent.urdf"), std::string::npos) << run.err;
-  run = Tcpcal(*dir_, "solve --robot-model-name x '" +
-                          (joints / "joints_kr6.csv").string() + "'");
+  run = Tcpcal("solve --robot-model-name x '" +
+               (joints / "joints_kr6.csv").string() + "'");
   EXPECT_EQ(run.code, 2);
   EXPECT_NE(run.err.find("--server"), std::string::npos) << run.err;
 }
 
 TEST_F(CliServerTest, UnknownToolsAndAnAbsentServerAreClearErrors) {
-  CliRun run = Tcpcal(*dir_, "tools show nobody nothing" + Server());
+  CliRun run = Tcpcal("tools show nobody nothing" + Server());
   EXPECT_EQ(run.code, 1);
   EXPECT_NE(run.err.find("nothing"), std::string::npos) << run.err;
-  run = Tcpcal(*dir_, "tools history nobody nothing" + Server());
+  run = Tcpcal("tools history nobody nothing" + Server());
   EXPECT_EQ(run.code, 1);
-  run = Tcpcal(*dir_, "tools frobnicate" + Server());
+  run = Tcpcal("tools frobnicate" + Server());
   EXPECT_EQ(run.code, 2);
   EXPECT_NE(run.err.find("unknown subcommand 'frobnicate'"), std::string::npos);
-  run = Tcpcal(*dir_, "tools list --server 127.0.0.1:1 --timeout 2");
+  run = Tcpcal("tools list --server 127.0.0.1:1 --timeout 2");
   EXPECT_EQ(run.code, 3);
   EXPECT_NE(run.err.find("127.0.0.1:1"), std::string::npos) << run.err;
-  run = Tcpcal(
-      *dir_, "solve --save '" + (kDatasets / "four_point.csv").string() + "'");
+  run =
+      Tcpcal("solve --save '" + (kDatasets / "four_point.csv").string() + "'");
   EXPECT_EQ(run.code, 2);
   EXPECT_NE(run.err.find("--server"), std::string::npos) << run.err;
 }
@@ -471,10 +451,10 @@ TEST(Example, TheReadmeClientProgramCalibratesAFile) {
                               (dir / "example.out").string() + "' 2>&1";
   const int status = std::system(command.c_str());
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
-      << Slurp(dir / "example.out");
-  EXPECT_NE(Slurp(dir / "example.out").find("r1/gripper: TCP 0.96"),
+      << testing::ReadFile(dir / "example.out");
+  EXPECT_NE(testing::ReadFile(dir / "example.out").find("r1/gripper: TCP 0.96"),
             std::string::npos)
-      << Slurp(dir / "example.out");
+      << testing::ReadFile(dir / "example.out");
   server.Signal(SIGTERM);
   EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 0);
   fs::remove_all(dir);

@@ -1,7 +1,9 @@
-# The seeded synthetic generator with ground truth (tcpcal::testing). Built
+# The seeded synthetic generator with ground truth, and a runner of
+# binaries for their tests (tcpcal::testing). Built
 # whatever TCPCAL_BUILD_TESTS says: the tests use it, and so does
 # tcpcal-bench (benchmarks/), which must build with -DTCPCAL_BUILD_TESTS=OFF.
 add_library(tcpcal_testing
+  command.cc
   synthetic.cc
 )
 add_library(tcpcal::testing ALIAS tcpcal_testing)
