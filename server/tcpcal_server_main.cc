@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <string>
 
 #include "gflags/gflags.h"
 #include "glog/logging.h"
@@ -56,7 +57,16 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "tcpcal-server [flags]: TCP calibration and the tool library over "
       "gRPC\n(tcpcal.v1.CalibrationService; health and reflection on). "
-      "SIGINT/SIGTERM shut down gracefully.");
+      "SIGINT/SIGTERM shut down gracefully.\nLogs go to stderr; --log_dir=DIR "
+      "writes them to files instead. --helpfull also lists glog's flags.");
+  // --help shows tcpcal-server's own flags, not every library's.
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-help" || arg == "-h") {
+      static char helpshort[] = "--helpon=tcpcal_server_main";
+      argv[i] = helpshort;
+    }
+  }
   gflags::SetVersionString("0.1.0");
   // Logs go to stderr unless --log_dir is given.
   FLAGS_logtostderr = true;
