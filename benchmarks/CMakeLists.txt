@@ -46,7 +46,7 @@ add_executable(tcpcal_store_benchmark store_benchmark.cc)
 target_link_libraries(tcpcal_store_benchmark PRIVATE tcpcal::store Threads::Threads)
 
 # tcpcal-bench: accuracy on stored datasets, Monte Carlo sweeps, generated
-# datasets and speed, each written as JSON, Markdown and SVG (README.md,
+# datasets, speed, and load on tcpcal-server (gRPC), each written as JSON, Markdown and SVG (README.md,
 # "Benchmarks"). Built with or without the tests.
 add_library(tcpcal_bench_core STATIC
   bench/accuracy.cc
@@ -54,6 +54,7 @@ add_library(tcpcal_bench_core STATIC
   bench/flags.cc
   bench/generate.cc
   bench/json.cc
+  bench/load.cc
   bench/report.cc
   bench/speed.cc
   bench/svg_plot.cc
@@ -64,11 +65,15 @@ target_link_libraries(tcpcal_bench_core PUBLIC
   tcpcal::solver
   tcpcal::engine
   tcpcal::client
+  tcpcal::rpc_client
   tcpcal::testing
 )
 add_executable(tcpcal_bench bench/bench_main.cc)
 set_target_properties(tcpcal_bench PROPERTIES OUTPUT_NAME tcpcal-bench)
 target_link_libraries(tcpcal_bench PRIVATE tcpcal_bench_core)
+# `tcpcal-bench load` starts ../server/tcpcal-server (beside it) unless given
+# --server; build the two together so the smoke test finds it.
+add_dependencies(tcpcal_bench tcpcal_server)
 
 if(TCPCAL_BUILD_TESTS)
   include(GoogleTest)

@@ -1,5 +1,6 @@
 // tcpcal-bench: accuracy and speed benchmarks of the TCP calibration engine
-// on stored approach logs and on seeded synthetic ones. See --help, and the
+// on stored approach logs and on seeded synthetic ones, and load on
+// tcpcal-server. See --help, and the
 // "Benchmarks" section of README.md.
 #include <cstring>
 #include <iostream>
@@ -12,8 +13,7 @@ namespace {
 
 using tcpcal::bench::Subcommand;
 
-// One row per subcommand. `load --server HOST:PORT` will be one more row
-// (see subcommands.h).
+// One row per subcommand (see subcommands.h).
 const Subcommand kSubcommands[] = {
     {"accuracy",
      "solve stored approach logs by every estimator, judge against truth",
@@ -24,11 +24,13 @@ const Subcommand kSubcommands[] = {
      tcpcal::bench::RunGenerate},
     {"speed", "solve time against pose count, closed form vs robust",
      tcpcal::bench::RunSpeed},
+    {"load", "gRPC load on tcpcal-server beside Echo: unary, streams, fleet",
+     tcpcal::bench::RunLoad},
 };
 
 void Usage(std::ostream& out) {
   out << "usage: tcpcal-bench SUBCOMMAND [flags] [args]\n\n"
-         "Benchmarks of the tcpcal engine. Every subcommand writes\n"
+         "Benchmarks of the tcpcal engine and server. Every subcommand writes\n"
          "SUBCOMMAND.json (every figure), SUBCOMMAND.md (summary tables) and\n"
          "SVG plots into --out DIR (default bench-out), with progress on\n"
          "stderr for long runs.\n\nsubcommands:\n";

@@ -5,13 +5,10 @@
 // an estimator off its expected status, is in the report), 2 on bad usage
 // or when the report could not be written.
 //
-// The seam for `load --server HOST:PORT`: implement
-//   int RunLoad(const std::vector<std::string>& args);
-// in its own file (e.g. benchmarks/bench/load.cc, linking the gRPC client
-// library), fill a Report (subcommand "load") and call WriteReport, then add
-// one row to kSubcommands in bench_main.cc and the file to
-// tcpcal_bench_core's sources (benchmarks/CMakeLists.txt). Nothing else in the
-// harness needs to change.
+// A new subcommand: implement its Run function in its own file (as load.cc
+// does), fill a Report and call WriteReport, then add one row to
+// kSubcommands in bench_main.cc and the file to tcpcal_bench_core's sources
+// (benchmarks/CMakeLists.txt). Nothing else in the harness needs to change.
 #ifndef TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
 #define TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
 
@@ -32,6 +29,7 @@ int RunAccuracy(const std::vector<std::string>& args);
 int RunSweep(const std::vector<std::string>& args);
 int RunGenerate(const std::vector<std::string>& args);
 int RunSpeed(const std::vector<std::string>& args);
+int RunLoad(const std::vector<std::string>& args);
 
 }  // namespace tcpcal::bench
 

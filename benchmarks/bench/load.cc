@@ -1,0 +1,1264 @@
+// tcpcal-bench load: out-of-process load on tcpcal-server over gRPC, each
+// case beside the same load on EchoService (the same payloads, no work), so
+// the service's cost over bare gRPC reads as a ratio. See --help.
+#include "benchmarks/bench/load.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "absl/status/status.h"
+#include "benchmarks/bench/flags.h"
+#include "benchmarks/bench/report.h"
+#include "benchmarks/bench/subcommands.h"
+#include "client/client.h"
+#include "tests/support/synthetic.h"
+
+extern char** environ;
+
+namespace tcpcal::bench {
+
+double Percentile(const std::vector<double>& sorted, double q) {
+  if (sorted.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const double n = static_cast<double>(sorted.size());
+  size_t rank = static_cast<size_t>(std::ceil(q * n));
+  rank = std::min(std::max<size_t>(rank, 1), sorted.size());
+  return sorted[rank - 1];
+}
+
+std::optional<int64_t> StatusFieldKb(const std::string& status_text,
+                                     const std::string& name) {
+  std::istringstream in(status_text);
+  std::string line;
+  const std::string prefix = name + ":";
+  while (std::getline(in, line)) {
+    if (line.compare(0, prefix.size(), prefix) != 0) continue;
+    std::istringstream fields(line.substr(prefix.size()));
+    int64_t value = 0;
+    std::string unit;
+    if (fields >> value >> unit && unit == "kB" && value >= 0) return value;
+    return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+std::optional<int64_t> ProcStatusKb(int pid, const std::string& name) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  if (!in) return std::nullopt;
+  std::stringstream text;
+  text << in.rdbuf();
+  return StatusFieldKb(text.str(), name);
+}
+
+std::string ParseListeningLine(const std::string& line) {
+  const std::string prefix = "tcpcal-server listening on ";
+  if (line.compare(0, prefix.size(), prefix) != 0) return "";
+  std::string address = line.substr(prefix.size());
+  while (!address.empty() &&
+         (address.back() == '\n' || address.back() == '\r' ||
+          address.back() == ' ')) {
+    address.pop_back();
+  }
+  return address.find(':') == std::string::npos ? "" : address;
+}
+
+v1::CalibrateRequest FleetRequest(uint64_t seed, int64_t index, int tools) {
+  // SplitMix64 of (seed, index): independent streams per request.
+  uint64_t z = seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(index) +
+               0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  std::mt19937_64 rng(z);
+  testing::SyntheticSpec spec;
+  spec.poses_per_group = 8;
+  spec.sigma_mm = 0.1;
+  const testing::SyntheticProblem sp = testing::MakeSynthetic(spec, rng);
+  v1::CalibrateRequest request;
+  v1::Problem* problem = request.mutable_problem();
+  char robot[32];
+  std::snprintf(robot, sizeof(robot), "robot%05lld",
+                static_cast<long long>(index / std::max(1, tools)));
+  problem->set_robot(robot);
+  problem->set_tool("tool" + std::to_string(index % std::max(1, tools) + 1));
+  problem->set_method(v1::METHOD_MULTI_APPROACH);
+  problem->set_source("tcpcal-bench load");
+  for (const FlangePose& pose : sp.problem.poses) {
+    v1::Pose* p = problem->add_poses();
+    p->mutable_position()->set_x(pose.flange_in_world.x());
+    p->mutable_position()->set_y(pose.flange_in_world.y());
+    p->mutable_position()->set_z(pose.flange_in_world.z());
+    Eigen::Quaterniond q(pose.world_from_flange_rotation);
+    q.normalize();
+    p->mutable_quaternion()->set_w(q.w());
+    p->mutable_quaternion()->set_x(q.x());
+    p->mutable_quaternion()->set_y(q.y());
+    p->mutable_quaternion()->set_z(q.z());
+    p->set_group(pose.group);
+  }
+  return request;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+std::string LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  if (!(in >> a >> b >> c)) return "unknown";
+  return a + " " + b + " " + c;
+}
+
+double Seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+// ---------------------------------------------------------------------------
+// A tcpcal-server started by the bench: 127.0.0.1:0, a temporary database,
+// stderr (its log) into a file beside it; SIGTERM at the end.
+class SpawnedServer {
+ public:
+  ~SpawnedServer() {
+    if (pid_ > 0) {
+      int code = 0;
+      std::string ignored;
+      Stop(&code, &ignored);
+    }
+    if (stdout_fd_ >= 0) close(stdout_fd_);
+    if (!dir_.empty()) {
+      std::error_code ec;
+      std::filesystem::remove_all(dir_, ec);
+    }
+  }
+
+  bool Start(const std::string& binary, const std::vector<std::string>& extra,
+             std::string* error) {
+    char tmpl[] = "/tmp/tcpcal-bench-load-XXXXXX";
+    if (mkdtemp(tmpl) == nullptr) {
+      *error = "cannot create a temporary directory under /tmp";
+      return false;
+    }
+    dir_ = tmpl;
+    log_path_ = dir_ + "/server.log";
+    int fds[2];
+    if (pipe(fds) != 0) {
+      *error = "pipe() failed";
+      return false;
+    }
+    std::vector<std::string> argv_text = {binary, "--listen=127.0.0.1:0",
+                                          "--db=" + dir_ + "/tools.db"};
+    argv_text.insert(argv_text.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (std::string& a : argv_text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addclose(&actions, fds[0]);
+    posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
+    posix_spawn_file_actions_addclose(&actions, fds[1]);
+    posix_spawn_file_actions_addopen(&actions, 2, log_path_.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = -1;
+    const int rc = posix_spawn(&pid, binary.c_str(), &actions, nullptr,
+                               argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    close(fds[1]);
+    stdout_fd_ = fds[0];
+    if (rc != 0) {
+      *error = "cannot start " + binary + ": " + std::strerror(rc);
+      return false;
+    }
+    pid_ = pid;
+    command_ = "";
+    for (size_t i = 0; i < argv_text.size(); ++i) {
+      command_ += (i ? " " : "") + argv_text[i];
+    }
+    // The one stdout line, within 30 s.
+    std::string line;
+    const Clock::time_point deadline = Clock::now() + std::chrono::seconds(30);
+    while (line.find('\n') == std::string::npos) {
+      const int left_ms = static_cast<int>(
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline -
+                                                                Clock::now())
+              .count());
+      pollfd p{stdout_fd_, POLLIN, 0};
+      if (left_ms <= 0 || poll(&p, 1, left_ms) <= 0) {
+        *error =
+            "tcpcal-server printed no listening line within 30 s" + LogTail();
+        return false;
+      }
+      char buffer[256];
+      const ssize_t n = read(stdout_fd_, buffer, sizeof(buffer));
+      if (n <= 0) {
+        int status = 0;
+        waitpid(pid_, &status, 0);
+        pid_ = -1;
+        *error = "tcpcal-server exited before listening (" +
+                 DescribeWaitStatus(status) + ")" + LogTail();
+        return false;
+      }
+      line.append(buffer, static_cast<size_t>(n));
+    }
+    address_ = ParseListeningLine(line.substr(0, line.find('\n')));
+    if (address_.empty()) {
+      *error = "unexpected first line from tcpcal-server: '" +
+               line.substr(0, line.find('\n')) + "'";
+      return false;
+    }
+    return true;
+  }
+
+  // SIGTERM, then waits up to 30 s (SIGKILL after). *exit_code: the exit
+  // status, or -1 when it did not exit normally (*how says why).
+  bool Stop(int* exit_code, std::string* how) {
+    if (pid_ <= 0) return false;
+    kill(pid_, SIGTERM);
+    int status = 0;
+    const Clock::time_point deadline = Clock::now() + std::chrono::seconds(30);
+    pid_t r = 0;
+    while ((r = waitpid(pid_, &status, WNOHANG)) == 0 &&
+           Clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (r == 0) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, &status, 0);
+      *how = "did not exit within 30 s of SIGTERM; killed";
+      *exit_code = -1;
+    } else {
+      *how = DescribeWaitStatus(status);
+      *exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    }
+    pid_ = -1;
+    return true;
+  }
+
+  int pid() const { return pid_; }
+  const std::string& address() const { return address_; }
+  const std::string& command() const { return command_; }
+  std::string LogTail() const {
+    std::ifstream in(log_path_);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string s = text.str();
+    if (s.empty()) return "";
+    if (s.size() > 2000) s = "..." + s.substr(s.size() - 2000);
+    return "; its log:\n" + s;
+  }
+
+ private:
+  static std::string DescribeWaitStatus(int status) {
+    if (WIFEXITED(status)) {
+      return "exit status " + std::to_string(WEXITSTATUS(status));
+    }
+    if (WIFSIGNALED(status)) {
+      return "killed by signal " + std::to_string(WTERMSIG(status));
+    }
+    return "wait status " + std::to_string(status);
+  }
+
+  pid_t pid_ = -1;
+  int stdout_fd_ = -1;
+  std::string dir_;
+  std::string log_path_;
+  std::string address_;
+  std::string command_;
+};
+
+// ---------------------------------------------------------------------------
+// Measurements.
+
+// What one case (one service, one concurrency) measured.
+struct Stats {
+  int64_t answered = 0;  // unary: calls OK; streams: problems answered
+  std::map<std::string, int64_t> errors;   // gRPC status code -> count
+  std::map<std::string, int64_t> results;  // Calibrate result status -> count
+  std::vector<double> latency_us;
+  double seconds = 0;
+  int64_t stream_calls = 0;  // streams: stream RPCs made
+
+  void Merge(Stats&& other) {
+    answered += other.answered;
+    stream_calls += other.stream_calls;
+    for (const auto& [k, v] : other.errors) errors[k] += v;
+    for (const auto& [k, v] : other.results) results[k] += v;
+    latency_us.insert(latency_us.end(), other.latency_us.begin(),
+                      other.latency_us.end());
+  }
+  double Throughput() const { return seconds > 0 ? answered / seconds : kNan; }
+  int64_t ErrorCount() const {
+    int64_t n = 0;
+    for (const auto& [k, v] : errors) n += v;
+    return n;
+  }
+};
+
+void CountError(const absl::Status& status, Stats* stats) {
+  stats->errors[absl::StatusCodeToString(status.code())] += 1;
+}
+
+// How much work a case does: until a deadline, or a number of requests
+// shared by its threads.
+class Budget {
+ public:
+  Budget(double duration_s, int64_t requests)
+      : duration_s_(duration_s), requests_(requests) {}
+  void Start(Clock::time_point start) {
+    deadline_ = start + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(duration_s_));
+    taken_ = 0;
+  }
+  // Up to n more requests for a thread; 0 when the case is over.
+  int64_t Take(int64_t n) {
+    if (requests_ <= 0) return Clock::now() < deadline_ ? n : 0;
+    const int64_t got = taken_.fetch_add(n);
+    if (got >= requests_) return 0;
+    return std::min(n, requests_ - got);
+  }
+
+ private:
+  double duration_s_;
+  int64_t requests_;
+  Clock::time_point deadline_;
+  std::atomic<int64_t> taken_{0};
+};
+
+// Runs body(i) on n threads from a common start (returned in *start) while
+// this thread calls tick() every 100 ms; returns when all have finished.
+// *seconds: from the start to the last thread's end.
+void RunThreads(int n, Budget* budget,
+                const std::function<void(int, Stats*)>& body,
+                const std::function<void()>& tick, Stats* merged) {
+  std::atomic<bool> go{false};
+  std::atomic<int> finished{0};
+  std::vector<Stats> stats(static_cast<size_t>(n));
+  std::vector<Clock::time_point> ends(static_cast<size_t>(n));
+  std::vector<std::thread> threads;
+  for (int i = 0; i < n; ++i) {
+    threads.emplace_back([&, i] {
+      while (!go.load(std::memory_order_acquire)) std::this_thread::yield();
+      body(i, &stats[static_cast<size_t>(i)]);
+      ends[static_cast<size_t>(i)] = Clock::now();
+      finished.fetch_add(1);
+    });
+  }
+  const Clock::time_point start = Clock::now();
+  if (budget != nullptr) budget->Start(start);
+  go.store(true, std::memory_order_release);
+  while (finished.load() < n) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    tick();
+  }
+  for (std::thread& t : threads) t.join();
+  Clock::time_point end = start;
+  for (const Clock::time_point& e : ends) end = std::max(end, e);
+  for (Stats& s : stats) merged->Merge(std::move(s));
+  merged->seconds = Seconds(end - start);
+}
+
+// One Client (one channel, one TCP connection) per simulated client.
+// Channels with identical arguments share gRPC's global subchannel pool,
+// i.e. one connection; separate cell programs would each have their own, so
+// each client gets a receive limit one byte apart (256 MiB + i), which makes
+// its channel arguments, and so its connection, distinct.
+std::vector<std::unique_ptr<Client>> MakeClients(const std::string& address,
+                                                 int n, std::string* error) {
+  std::vector<std::unique_ptr<Client>> clients;
+  for (int i = 0; i < n; ++i) {
+    ClientOptions options;
+    options.address = address;
+    options.timeout = std::chrono::milliseconds(30000);
+    options.max_attempts = 1;  // errors are counted, not retried away
+    options.max_receive_bytes = (256 << 20) + i;
+    clients.push_back(std::make_unique<Client>(options));
+    const absl::Status ready =
+        clients.back()->WaitForReady(std::chrono::milliseconds(10000));
+    if (!ready.ok()) {
+      *error = std::string(ready.message());
+      return {};
+    }
+  }
+  return clients;
+}
+
+Json StatsJson(const Stats& s, bool with_results) {
+  Json j = Json::Object();
+  j["answered"] = s.answered;
+  j["seconds"] = s.seconds;
+  j["throughput_per_s"] = s.Throughput();
+  if (s.stream_calls > 0) j["stream_calls"] = s.stream_calls;
+  Json errors = Json::Object();
+  for (const auto& [k, v] : s.errors) errors[k] = v;
+  j["errors"] = errors;
+  j["error_count"] = s.ErrorCount();
+  if (with_results) {
+    Json results = Json::Object();
+    for (const auto& [k, v] : s.results) results[k] = v;
+    j["result_statuses"] = results;
+  }
+  Json lat = Json::Object();
+  lat["samples"] = static_cast<int64_t>(s.latency_us.size());
+  lat["p50"] = Percentile(s.latency_us, 0.50);
+  lat["p90"] = Percentile(s.latency_us, 0.90);
+  lat["p99"] = Percentile(s.latency_us, 0.99);
+  lat["max"] = Percentile(s.latency_us, 1.0);
+  double sum = 0;
+  for (double v : s.latency_us) sum += v;
+  lat["mean"] = s.latency_us.empty() ? kNan : sum / s.latency_us.size();
+  j["latency_us"] = lat;
+  return j;
+}
+
+std::string ErrorsText(const Stats& s) {
+  if (s.errors.empty()) return "0";
+  std::string t;
+  for (const auto& [k, v] : s.errors) {
+    t += (t.empty() ? "" : ", ") + k + " " + std::to_string(v);
+  }
+  return t;
+}
+
+std::string ResultsText(const Stats& s) {
+  std::string t;
+  for (const auto& [k, v] : s.results) {
+    t += (t.empty() ? "" : ", ") + k + " " + std::to_string(v);
+  }
+  return t.empty() ? "–" : t;
+}
+
+void SortLatencies(Stats* s) {
+  std::sort(s->latency_us.begin(), s->latency_us.end());
+}
+
+struct Settings {
+  double duration_s = 0;
+  int64_t requests = 0;
+  int batch_size = 2000;
+  StreamOptions stream_options;
+};
+
+// ---------------------------------------------------------------------------
+// Unary: each thread one client, closed loop (the next call when the last
+// one answered).
+Stats RunUnary(bool echo, std::vector<std::unique_ptr<Client>>& clients,
+               const std::vector<v1::CalibrateRequest>& pool,
+               const Settings& settings, const std::function<void()>& tick) {
+  Budget budget(settings.duration_s, settings.requests);
+  Stats merged;
+  const int n = static_cast<int>(clients.size());
+  RunThreads(
+      n, &budget,
+      [&](int i, Stats* s) {
+        Client& client = *clients[static_cast<size_t>(i)];
+        size_t k = static_cast<size_t>(i) * 7919;
+        s->latency_us.reserve(1 << 16);
+        while (budget.Take(1) > 0) {
+          const v1::CalibrateRequest& request = pool[k++ % pool.size()];
+          const Clock::time_point a = Clock::now();
+          absl::Status status;
+          if (echo) {
+            status = client.Echo(request).status();
+          } else {
+            absl::StatusOr<v1::CalibrateResponse> r = client.Calibrate(request);
+            status = r.status();
+            if (r.ok()) s->results[v1::Status_Name(r->result().status())] += 1;
+          }
+          const Clock::time_point b = Clock::now();
+          if (status.ok()) {
+            s->answered += 1;
+            s->latency_us.push_back(
+                std::chrono::duration<double, std::micro>(b - a).count());
+          } else {
+            CountError(status, s);
+          }
+        }
+      },
+      tick, &merged);
+  SortLatencies(&merged);
+  return merged;
+}
+
+// Streams: each thread one client, repeated stream RPCs of up to
+// batch_size requests. CalibrateBatch in its generator form, so the latency
+// of each problem (from the moment it is handed to the client's writer to
+// its answer) is measured; EchoBatch answers the stream as a whole, so its
+// per-problem latency is not measured. Both copy each request from the
+// same per-thread vector.
+Stats RunStreams(bool echo, std::vector<std::unique_ptr<Client>>& clients,
+                 const std::vector<v1::CalibrateRequest>& pool,
+                 const Settings& settings, const std::function<void()>& tick) {
+  Budget budget(settings.duration_s, settings.requests);
+  Stats merged;
+  const int n = static_cast<int>(clients.size());
+  std::vector<std::vector<v1::CalibrateRequest>> batches(
+      static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < settings.batch_size; ++k) {
+      batches[static_cast<size_t>(i)].push_back(
+          pool[(static_cast<size_t>(i) * 7919 + k) % pool.size()]);
+    }
+  }
+  RunThreads(
+      n, &budget,
+      [&](int i, Stats* s) {
+        Client& client = *clients[static_cast<size_t>(i)];
+        const std::vector<v1::CalibrateRequest>& full =
+            batches[static_cast<size_t>(i)];
+        std::vector<Clock::time_point> sent(full.size());
+        // With a request count, every stream gets a share even when the
+        // count is below streams x batch_size.
+        int64_t take = settings.batch_size;
+        if (settings.requests > 0) {
+          take = std::min<int64_t>(take, (settings.requests + n - 1) / n);
+        }
+        int64_t b = 0;
+        while ((b = budget.Take(take)) > 0) {
+          s->stream_calls += 1;
+          if (echo) {
+            const absl::Status status =
+                b == static_cast<int64_t>(full.size())
+                    ? client.EchoBatch(full, settings.stream_options)
+                    : client.EchoBatch(std::vector<v1::CalibrateRequest>(
+                                           full.begin(), full.begin() + b),
+                                       settings.stream_options);
+            if (status.ok()) {
+              s->answered += b;
+            } else {
+              CountError(status, s);
+            }
+            continue;
+          }
+          int64_t next = 0;
+          const absl::Status status = client.CalibrateStream(
+              [&](v1::CalibrateRequest* request) {
+                if (next == b) return false;
+                sent[static_cast<size_t>(next)] = Clock::now();
+                *request = full[static_cast<size_t>(next)];
+                ++next;
+                return true;
+              },
+              [&](int64_t index, v1::CalibrateResponse&& response) {
+                const Clock::time_point now = Clock::now();
+                s->answered += 1;
+                s->results[v1::Status_Name(response.result().status())] += 1;
+                if (index >= 0 && index < b) {
+                  s->latency_us.push_back(
+                      std::chrono::duration<double, std::micro>(
+                          now - sent[static_cast<size_t>(index)])
+                          .count());
+                }
+              },
+              settings.stream_options);
+          if (!status.ok()) CountError(status, s);
+        }
+      },
+      tick, &merged);
+  SortLatencies(&merged);
+  return merged;
+}
+
+// Fleet: problems 0 .. total-1 made on the fly (FleetRequest), split over
+// the clients (client i takes i, i + n, ...), one stream each.
+Stats RunFleet(bool echo, std::vector<std::unique_ptr<Client>>& clients,
+               uint64_t seed, int64_t total, int tools,
+               const Settings& settings, std::atomic<int64_t>* done,
+               double* generate_s, const std::function<void()>& tick) {
+  Stats merged;
+  const int n = static_cast<int>(clients.size());
+  std::vector<double> gen(static_cast<size_t>(n), 0.0);
+  RunThreads(
+      n, nullptr,
+      [&](int i, Stats* s) {
+        Client& client = *clients[static_cast<size_t>(i)];
+        int64_t next = i;  // global index of the next problem
+        auto make = [&](v1::CalibrateRequest* request) {
+          const Clock::time_point a = Clock::now();
+          *request = FleetRequest(seed, next, tools);
+          gen[static_cast<size_t>(i)] += Seconds(Clock::now() - a);
+          next += n;
+        };
+        if (echo) {
+          std::vector<v1::CalibrateRequest> batch;
+          while (next < total) {
+            batch.clear();
+            while (next < total &&
+                   static_cast<int>(batch.size()) < settings.batch_size) {
+              make(&batch.emplace_back());
+            }
+            s->stream_calls += 1;
+            const absl::Status status =
+                client.EchoBatch(batch, settings.stream_options);
+            if (status.ok()) {
+              s->answered += static_cast<int64_t>(batch.size());
+              done->fetch_add(static_cast<int64_t>(batch.size()));
+            } else {
+              CountError(status, s);
+            }
+          }
+          return;
+        }
+        const int64_t mine = total > i ? (total - i + n - 1) / n : 0;
+        std::vector<Clock::time_point> sent(static_cast<size_t>(mine));
+        int64_t count = 0;  // index within this stream
+        s->stream_calls = 1;
+        s->latency_us.reserve(static_cast<size_t>(mine));
+        const absl::Status status = client.CalibrateStream(
+            [&](v1::CalibrateRequest* request) {
+              if (next >= total) return false;
+              make(request);
+              sent[static_cast<size_t>(count++)] = Clock::now();
+              return true;
+            },
+            [&](int64_t index, v1::CalibrateResponse&& response) {
+              const Clock::time_point now = Clock::now();
+              s->answered += 1;
+              done->fetch_add(1, std::memory_order_relaxed);
+              s->results[v1::Status_Name(response.result().status())] += 1;
+              if (index >= 0 && index < mine) {
+                s->latency_us.push_back(
+                    std::chrono::duration<double, std::micro>(
+                        now - sent[static_cast<size_t>(index)])
+                        .count());
+              }
+            },
+            settings.stream_options);
+        if (!status.ok()) CountError(status, s);
+      },
+      tick, &merged);
+  *generate_s = 0;
+  for (double g : gen) *generate_s += g;
+  SortLatencies(&merged);
+  return merged;
+}
+
+bool ParseIntList(const std::vector<double>& values, std::vector<int>* out) {
+  out->clear();
+  for (double v : values) {
+    if (v != std::floor(v)) return false;
+    out->push_back(static_cast<int>(v));
+  }
+  return true;
+}
+
+std::string KbText(const std::optional<int64_t>& kb) {
+  if (!kb) return "unknown";
+  return Fmt(*kb / 1024.0, 4) + " MiB";
+}
+
+Json KbJson(const std::optional<int64_t>& kb) {
+  return kb ? Json(*kb) : Json();
+}
+
+std::string Verdict(double value, bool holds_if_finite) {
+  if (!std::isfinite(value)) return "not measured";
+  return holds_if_finite ? "holds" : "does not hold";
+}
+
+}  // namespace
+
+int RunLoad(const std::vector<std::string>& args) {
+  std::string out = "bench-out";
+  std::string server;
+  std::string server_binary;
+  std::string server_flags;
+  int server_pid = 0;
+  std::string modes_text = "unary,stream,fleet";
+  std::vector<double> clients_list = {1, 2, 4, 8};
+  std::vector<double> streams_list = {1, 2, 4, 8};
+  double duration = 0;
+  int requests = 0;
+  int robots = 10000;
+  int tools = 5;
+  int fleet_streams = 1;
+  int pool_size = 64;
+  int seed = 1;
+  Settings settings;
+  int max_in_flight = settings.stream_options.max_in_flight;
+  int chunk_size = settings.stream_options.chunk_size;
+  FlagSet flags(
+      "tcpcal-bench load [flags]",
+      "Load on a tcpcal-server over gRPC, out of process. Without --server\n"
+      "it starts its own (--server-binary on 127.0.0.1:0 with a temporary\n"
+      "database, its log in that temporary folder) and stops it with\n"
+      "SIGTERM at the end, expecting exit status 0. Requests are seeded\n"
+      "synthetic 8-pose problems (one pin, tilted poses, noise 0.1 mm; the\n"
+      "server's default robust solve with covariance; nothing is saved).\n"
+      "Each case runs against CalibrationService, then the same load with\n"
+      "the same payloads against EchoService (no work: bare gRPC), so\n"
+      "service / echo reads as the service's cost.\n"
+      "  unary   for each --clients C: C threads, each its own channel and\n"
+      "          connection, calling Calibrate (then Echo) in a closed\n"
+      "          loop. Calls/s, latency p50/p90/p99/max per call, errors\n"
+      "          by gRPC status code; ratio Calibrate / Echo of the\n"
+      "          latencies.\n"
+      "  stream  for each --streams S: S concurrent clients each making\n"
+      "          stream RPCs of --batch_size problems through\n"
+      "          CalibrateBatch (then EchoBatch). Problems/s, per-problem\n"
+      "          latency in the stream (CalibrateBatch only: EchoBatch\n"
+      "          answers the stream as a whole), errors; ratio of the\n"
+      "          throughputs.\n"
+      "  fleet   --robots x --tools problems, made on the fly (the client\n"
+      "          never holds the fleet), through CalibrateBatch on\n"
+      "          --fleet_streams streams, then EchoBatch; problems/s,\n"
+      "          result statuses, peak server memory.\n"
+      "unary and stream cases each run for --duration seconds or\n"
+      "--requests requests (give one; default --duration 3). Peak server\n"
+      "memory is VmHWM of /proc/PID/status of the spawned server, or of\n"
+      "--server-pid; \"unknown\" otherwise. Wall-clock figures on a shared\n"
+      "machine include interference (the load average is recorded; the\n"
+      "client runs on the same machine). Writes load.json, load.md,\n"
+      "load_latency.svg, load_throughput.svg and load_ratio.svg into --out.\n"
+      "Exit status 0 when the report was written (failed calls are in it),\n"
+      "2 on bad usage, an unreachable or unstartable server, or an\n"
+      "unwritable report.");
+  flags.AddString("out", &out, "output directory (created if missing)");
+  flags.AddString("server", &server,
+                  "HOST:PORT of a running tcpcal-server (empty: start one)");
+  flags.AddString("server-binary", &server_binary,
+                  "tcpcal-server to start without --server (empty: "
+                  "../server/tcpcal-server beside this binary)");
+  flags.AddString("server-flags", &server_flags,
+                  "extra flags for the started server, space-separated "
+                  "(e.g. \"--threads=2\")");
+  flags.AddInt("server-pid", &server_pid, 0, 2147483647,
+               "pid of the --server process on this machine, for its peak "
+               "memory (0: unknown)");
+  flags.AddString("modes", &modes_text,
+                  "comma-separated: unary, stream, fleet (run in that order)");
+  flags.AddDoubleList("clients", &clients_list, 1, 256,
+                      "unary concurrencies: clients at once");
+  flags.AddDoubleList("streams", &streams_list, 1, 64,
+                      "stream concurrencies: streams at once");
+  flags.AddDouble("duration", &duration, 0.1, 600,
+                  "seconds per unary/stream case and service (0: unset)");
+  flags.AddInt("requests", &requests, 1, 10000000,
+               "requests per unary/stream case and service, shared by its "
+               "clients (0: unset)");
+  flags.AddInt("batch_size", &settings.batch_size, 1, 100000,
+               "problems per stream RPC in stream mode, and per EchoBatch "
+               "RPC in fleet mode");
+  flags.AddInt("max_in_flight", &max_in_flight, 1, 100000,
+               "client stream window: problems sent but not answered");
+  flags.AddInt("chunk_size", &chunk_size, 1, 10000,
+               "problems per stream message");
+  flags.AddInt("robots", &robots, 1, 1000000, "fleet: robots");
+  flags.AddInt("tools", &tools, 1, 100, "fleet: tools per robot");
+  flags.AddInt("fleet_streams", &fleet_streams, 1, 64,
+               "fleet: concurrent CalibrateBatch streams (each its own "
+               "connection)");
+  flags.AddInt("pool", &pool_size, 1, 100000,
+               "distinct requests cycled through in unary and stream mode");
+  flags.AddInt("seed", &seed, 0, 2147483647, "random seed");
+  std::vector<std::string> positional;
+  std::string error;
+  auto usage_error = [](const std::string& message) {
+    std::cerr << "tcpcal-bench load: " << message << "\n";
+    return 2;
+  };
+  if (!flags.Parse(args, &positional, &error)) return usage_error(error);
+  if (flags.help_requested()) {
+    std::cout << flags.Help();
+    return 0;
+  }
+  if (!positional.empty()) {
+    return usage_error("unexpected argument '" + positional[0] + "'");
+  }
+  if (duration > 0 && requests > 0) {
+    return usage_error("give --duration or --requests, not both");
+  }
+  if (duration <= 0 && requests <= 0) duration = 3;
+  settings.duration_s = duration;
+  settings.requests = requests;
+  settings.stream_options.max_in_flight = max_in_flight;
+  settings.stream_options.chunk_size = chunk_size;
+  settings.stream_options.timeout = std::chrono::milliseconds(600000);
+  std::vector<int> clients_n, streams_n;
+  if (!ParseIntList(clients_list, &clients_n) ||
+      !ParseIntList(streams_list, &streams_n)) {
+    return usage_error("--clients and --streams take whole numbers");
+  }
+  bool run_unary = false, run_stream = false, run_fleet = false;
+  {
+    std::stringstream in(modes_text);
+    std::string m;
+    int count = 0;
+    while (std::getline(in, m, ',')) {
+      ++count;
+      if (m == "unary") {
+        run_unary = true;
+      } else if (m == "stream") {
+        run_stream = true;
+      } else if (m == "fleet") {
+        run_fleet = true;
+      } else {
+        return usage_error("unknown mode '" + m + "' (unary, stream, fleet)");
+      }
+    }
+    if (count == 0) return usage_error("--modes is empty");
+  }
+  const int64_t fleet_total = static_cast<int64_t>(robots) * tools;
+  if (run_fleet && fleet_total > 2000000) {
+    return usage_error("the fleet is " + std::to_string(fleet_total) +
+                       " problems; at most 2,000,000");
+  }
+  std::vector<std::string> extra_flags;
+  {
+    std::stringstream in(server_flags);
+    std::string f;
+    while (in >> f) extra_flags.push_back(f);
+  }
+  if (!server.empty() && (!server_binary.empty() || !extra_flags.empty())) {
+    return usage_error(
+        "--server-binary and --server-flags are for a started server; "
+        "not with --server");
+  }
+
+  // The server.
+  std::unique_ptr<SpawnedServer> spawned;
+  std::string address = server;
+  int memory_pid = server_pid;
+  if (server.empty()) {
+    if (server_pid != 0) {
+      return usage_error("--server-pid goes with --server");
+    }
+    if (server_binary.empty()) {
+      std::error_code ec;
+      const std::filesystem::path self =
+          std::filesystem::read_symlink("/proc/self/exe", ec);
+      if (ec) return usage_error("cannot find this binary's directory");
+      server_binary =
+          (self.parent_path() / ".." / "server" / "tcpcal-server").string();
+    }
+    struct stat st;
+    if (stat(server_binary.c_str(), &st) != 0 || !S_ISREG(st.st_mode) ||
+        access(server_binary.c_str(), X_OK) != 0) {
+      return usage_error("no tcpcal-server at " + server_binary +
+                         " (build it: cmake --build build --target "
+                         "tcpcal_server; or give --server-binary PATH, or "
+                         "--server HOST:PORT)");
+    }
+    spawned = std::make_unique<SpawnedServer>();
+    if (!spawned->Start(server_binary, extra_flags, &error)) {
+      return usage_error(error);
+    }
+    address = spawned->address();
+    memory_pid = spawned->pid();
+    std::cerr << "tcpcal-bench load: started " << spawned->command() << " (pid "
+              << spawned->pid() << ") on " << address << "\n";
+  }
+  auto memory = [&](const std::string& field) -> std::optional<int64_t> {
+    if (memory_pid <= 0) return std::nullopt;
+    return ProcStatusKb(memory_pid, field);
+  };
+  if (server_pid > 0 && !memory("VmHWM")) {
+    std::cerr << "tcpcal-bench load: cannot read /proc/" << server_pid
+              << "/status; peak server memory will be unknown\n";
+  }
+
+  // Requests for unary and stream modes.
+  std::vector<v1::CalibrateRequest> pool;
+  for (int i = 0; i < pool_size; ++i) {
+    pool.push_back(FleetRequest(static_cast<uint64_t>(seed) + 1000003, i, 5));
+  }
+
+  Report report;
+  report.subcommand = "load";
+  Json& j = report.json;
+  j["subcommand"] = "load";
+  j["seed"] = seed;
+  j["hardware_threads"] = static_cast<int>(std::thread::hardware_concurrency());
+  const std::string load_start = LoadAverage();
+  j["load_average_start"] = load_start;
+  Json jserver = Json::Object();
+  jserver["address"] = address;
+  jserver["spawned"] = spawned != nullptr;
+  if (spawned) {
+    jserver["command"] = spawned->command();
+    jserver["pid"] = spawned->pid();
+  } else if (server_pid > 0) {
+    jserver["pid"] = server_pid;
+  }
+  Json jbudget = Json::Object();
+  if (settings.requests > 0) {
+    jbudget["requests_per_case"] = settings.requests;
+  } else {
+    jbudget["duration_s_per_case"] = settings.duration_s;
+  }
+  j["budget"] = jbudget;
+  Json jstream_options = Json::Object();
+  jstream_options["batch_size"] = settings.batch_size;
+  jstream_options["max_in_flight"] = max_in_flight;
+  jstream_options["chunk_size"] = chunk_size;
+  j["stream_options"] = jstream_options;
+  j["pool"] = pool_size;
+  j["poses_per_problem"] = 8;
+
+  const std::string budget_text =
+      settings.requests > 0
+          ? std::to_string(settings.requests) + " requests per case"
+          : Fmt(settings.duration_s) + " s per case";
+  std::string md_unary, md_stream, md_fleet;
+  LinePlot latency_plot, throughput_plot, ratio_plot;
+  latency_plot.title = "Unary latency against concurrency (out of process)";
+  latency_plot.x_label = "concurrent clients";
+  latency_plot.y_label = "latency per call (µs)";
+  latency_plot.log_x = latency_plot.log_y = true;
+  throughput_plot.title = "Throughput against concurrency";
+  throughput_plot.x_label = "concurrent clients / streams";
+  throughput_plot.y_label = "problems per second";
+  throughput_plot.log_x = throughput_plot.log_y = true;
+  ratio_plot.title = "Service cost over bare gRPC (Echo)";
+  ratio_plot.x_label = "concurrent clients / streams";
+  ratio_plot.y_label = "ratio";
+  ratio_plot.log_x = true;
+  ratio_plot.reference_lines.push_back({2.0, "unary target: p50 ratio 2"});
+  ratio_plot.reference_lines.push_back({1.0, "parity"});
+
+  // Figures for the targets.
+  double unary_p50_ratio_1 = kNan;
+  double unary_tput_1 = kNan, unary_tput_8 = kNan;
+  double stream_best = kNan;
+  double fleet_tput = kNan;
+  std::optional<int64_t> hwm_before_fleet, hwm_after_fleet;
+
+  auto fail = [&](const std::string& message) {
+    std::cerr << "tcpcal-bench load: " << message << "\n";
+    return 2;
+  };
+
+  if (run_unary) {
+    Json cases = Json::Array();
+    Progress progress("load unary (cases)",
+                      static_cast<long>(2 * clients_n.size()));
+    long cases_done = 0;
+    auto tick = [&] { progress.Update(cases_done); };
+    PlotSeries p[6];
+    const char* names[6] = {"Calibrate p50", "Calibrate p90", "Calibrate p99",
+                            "Echo p50",      "Echo p90",      "Echo p99"};
+    PlotSeries tput_cal, tput_echo, ratio50, ratio99;
+    tput_cal.name = "Calibrate (unary)";
+    tput_echo.name = "Echo (unary)";
+    tput_echo.dashed = true;
+    ratio50.name = "unary latency p50 Calibrate / Echo";
+    ratio99.name = "unary latency p99 Calibrate / Echo";
+    ratio99.dashed = true;
+    md_unary =
+        "## Unary: Calibrate vs Echo\n\nEach client its own connection, "
+        "closed loop; " +
+        budget_text +
+        " and service. Latency per call, µs.\n\n| clients | service | calls/s "
+        "| p50 | p90 | p99 | max | errors | results | p50 ratio | p99 ratio "
+        "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (int c : clients_n) {
+      std::vector<std::unique_ptr<Client>> clients =
+          MakeClients(address, c, &error);
+      if (clients.empty()) return fail(error);
+      // Warm-up: connections up, server threads and caches warm.
+      for (auto& client : clients) {
+        for (int k = 0; k < 10; ++k) {
+          (void)client->Echo(pool[k % pool.size()]);
+          (void)client->Calibrate(pool[k % pool.size()]);
+        }
+      }
+      Stats cal = RunUnary(false, clients, pool, settings, tick);
+      ++cases_done;
+      Stats echo = RunUnary(true, clients, pool, settings, tick);
+      ++cases_done;
+      const double r50 =
+          Percentile(cal.latency_us, 0.5) / Percentile(echo.latency_us, 0.5);
+      const double r99 =
+          Percentile(cal.latency_us, 0.99) / Percentile(echo.latency_us, 0.99);
+      Json cj = Json::Object();
+      cj["clients"] = c;
+      cj["calibrate"] = StatsJson(cal, true);
+      cj["echo"] = StatsJson(echo, false);
+      cj["latency_ratio_p50"] = r50;
+      cj["latency_ratio_p90"] =
+          Percentile(cal.latency_us, 0.9) / Percentile(echo.latency_us, 0.9);
+      cj["latency_ratio_p99"] = r99;
+      cj["throughput_ratio"] = cal.Throughput() / echo.Throughput();
+      cases.Push(cj);
+      if (c == 1) {
+        unary_p50_ratio_1 = r50;
+        unary_tput_1 = cal.Throughput();
+      }
+      if (c == 8) unary_tput_8 = cal.Throughput();
+      const double qs[3] = {0.5, 0.9, 0.99};
+      for (int k = 0; k < 6; ++k) {
+        p[k].name = names[k];
+        p[k].dashed = k >= 3;
+        p[k].x.push_back(c);
+        p[k].y.push_back(
+            Percentile(k < 3 ? cal.latency_us : echo.latency_us, qs[k % 3]));
+      }
+      tput_cal.x.push_back(c);
+      tput_cal.y.push_back(cal.Throughput());
+      tput_echo.x.push_back(c);
+      tput_echo.y.push_back(echo.Throughput());
+      ratio50.x.push_back(c);
+      ratio50.y.push_back(r50);
+      ratio99.x.push_back(c);
+      ratio99.y.push_back(r99);
+      for (int k = 0; k < 2; ++k) {
+        const Stats& s = k == 0 ? cal : echo;
+        md_unary +=
+            "| " + std::to_string(c) + " | " + (k == 0 ? "Calibrate" : "Echo") +
+            " | " + Fmt(s.Throughput(), 4) + " | " +
+            Fmt(Percentile(s.latency_us, 0.5)) + " | " +
+            Fmt(Percentile(s.latency_us, 0.9)) + " | " +
+            Fmt(Percentile(s.latency_us, 0.99)) + " | " +
+            Fmt(Percentile(s.latency_us, 1.0)) + " | " + MdCell(ErrorsText(s)) +
+            " | " + (k == 0 ? MdCell(ResultsText(s)) : "–") + " | " +
+            (k == 0 ? Fmt(r50) : "") + " | " + (k == 0 ? Fmt(r99) : "") +
+            " |\n";
+      }
+    }
+    progress.Finish();
+    j["unary"]["cases"] = cases;
+    for (PlotSeries& s : p) latency_plot.series.push_back(s);
+    throughput_plot.series.push_back(tput_cal);
+    throughput_plot.series.push_back(tput_echo);
+    ratio_plot.series.push_back(ratio50);
+    ratio_plot.series.push_back(ratio99);
+  }
+
+  if (run_stream) {
+    Json cases = Json::Array();
+    Progress progress("load stream (cases)",
+                      static_cast<long>(2 * streams_n.size()));
+    long cases_done = 0;
+    auto tick = [&] { progress.Update(cases_done); };
+    PlotSeries tput_cal, tput_echo, ratio;
+    tput_cal.name = "CalibrateBatch (streams)";
+    tput_echo.name = "EchoBatch (streams)";
+    tput_echo.dashed = true;
+    ratio.name = "stream throughput CalibrateBatch / EchoBatch";
+    md_stream =
+        "## Streams: CalibrateBatch vs EchoBatch\n\nEach stream its own "
+        "connection; stream RPCs of " +
+        std::to_string(settings.batch_size) + " problems, window " +
+        std::to_string(max_in_flight) + ", " + std::to_string(chunk_size) +
+        " per message; " + budget_text +
+        " and service. Latency: per problem within the stream, µs "
+        "(CalibrateBatch only).\n\n| streams | service | problems/s | p50 | "
+        "p90 | p99 | max | errors | results | throughput ratio |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (int c : streams_n) {
+      std::vector<std::unique_ptr<Client>> clients =
+          MakeClients(address, c, &error);
+      if (clients.empty()) return fail(error);
+      {
+        const std::vector<v1::CalibrateRequest> warm(
+            pool.begin(), pool.begin() + std::min<size_t>(pool.size(), 64));
+        for (auto& client : clients) {
+          (void)client->EchoBatch(warm, settings.stream_options);
+          (void)client->CalibrateBatch(
+              warm, [](int64_t, v1::CalibrateResponse&&) {},
+              settings.stream_options);
+        }
+      }
+      Stats cal = RunStreams(false, clients, pool, settings, tick);
+      ++cases_done;
+      Stats echo = RunStreams(true, clients, pool, settings, tick);
+      ++cases_done;
+      const double r = cal.Throughput() / echo.Throughput();
+      Json cj = Json::Object();
+      cj["streams"] = c;
+      cj["calibrate"] = StatsJson(cal, true);
+      Json ej = StatsJson(echo, false);
+      ej["latency_us"] = Json();  // not measured (see --help)
+      cj["echo"] = ej;
+      cj["throughput_ratio"] = r;
+      cases.Push(cj);
+      if (!(cal.Throughput() <= stream_best)) stream_best = cal.Throughput();
+      tput_cal.x.push_back(c);
+      tput_cal.y.push_back(cal.Throughput());
+      tput_echo.x.push_back(c);
+      tput_echo.y.push_back(echo.Throughput());
+      ratio.x.push_back(c);
+      ratio.y.push_back(r);
+      for (int k = 0; k < 2; ++k) {
+        const Stats& s = k == 0 ? cal : echo;
+        const bool lat = k == 0;
+        md_stream += "| " + std::to_string(c) + " | " +
+                     (k == 0 ? "CalibrateBatch" : "EchoBatch") + " | " +
+                     Fmt(s.Throughput(), 4) + " | " +
+                     (lat ? Fmt(Percentile(s.latency_us, 0.5)) : "–") + " | " +
+                     (lat ? Fmt(Percentile(s.latency_us, 0.9)) : "–") + " | " +
+                     (lat ? Fmt(Percentile(s.latency_us, 0.99)) : "–") + " | " +
+                     (lat ? Fmt(Percentile(s.latency_us, 1.0)) : "–") + " | " +
+                     MdCell(ErrorsText(s)) + " | " +
+                     (k == 0 ? MdCell(ResultsText(s)) : "–") + " | " +
+                     (k == 0 ? Fmt(r) : "") + " |\n";
+      }
+    }
+    progress.Finish();
+    j["stream"]["cases"] = cases;
+    throughput_plot.series.push_back(tput_cal);
+    throughput_plot.series.push_back(tput_echo);
+    ratio_plot.series.push_back(ratio);
+  }
+
+  if (run_fleet) {
+    std::vector<std::unique_ptr<Client>> clients =
+        MakeClients(address, fleet_streams, &error);
+    if (clients.empty()) return fail(error);
+    hwm_before_fleet = memory("VmHWM");
+    Json fj = Json::Object();
+    fj["robots"] = robots;
+    fj["tools"] = tools;
+    fj["problems"] = fleet_total;
+    fj["streams"] = fleet_streams;
+    fj["server_vmhwm_kb_before"] = KbJson(hwm_before_fleet);
+    md_fleet = "## Fleet through CalibrateBatch\n\n" + std::to_string(robots) +
+               " robots × " + std::to_string(tools) +
+               " tools = " + std::to_string(fleet_total) +
+               " eight-pose problems, made on the fly, on " +
+               std::to_string(fleet_streams) +
+               " stream(s); then the same problems through EchoBatch.\n\n"
+               "| service | problems/s | seconds | p50 µs | p99 µs | errors | "
+               "results | client generate s | server VmHWM after |\n"
+               "|---|---|---|---|---|---|---|---|---|\n";
+    Stats fleet[2];
+    for (int k = 0; k < 2; ++k) {
+      const bool echo = k == 1;
+      std::atomic<int64_t> done{0};
+      Progress progress(echo ? "load fleet EchoBatch (problems)"
+                             : "load fleet CalibrateBatch (problems)",
+                        static_cast<long>(fleet_total));
+      double generate_s = 0;
+      fleet[k] =
+          RunFleet(echo, clients, static_cast<uint64_t>(seed), fleet_total,
+                   tools, settings, &done, &generate_s,
+                   [&] { progress.Update(static_cast<long>(done.load())); });
+      progress.Finish();
+      const std::optional<int64_t> hwm = memory("VmHWM");
+      if (!echo) hwm_after_fleet = hwm;
+      Json sj = StatsJson(fleet[k], !echo);
+      if (echo) sj["latency_us"] = Json();
+      sj["client_generate_s"] = generate_s;
+      sj["server_vmhwm_kb_after"] = KbJson(hwm);
+      fj[echo ? "echo" : "calibrate"] = sj;
+      const Stats& s = fleet[k];
+      md_fleet += std::string("| ") + (echo ? "EchoBatch" : "CalibrateBatch") +
+                  " | " + Fmt(s.Throughput(), 4) + " | " + Fmt(s.seconds) +
+                  " | " + (echo ? "–" : Fmt(Percentile(s.latency_us, 0.5))) +
+                  " | " + (echo ? "–" : Fmt(Percentile(s.latency_us, 0.99))) +
+                  " | " + MdCell(ErrorsText(s)) + " | " +
+                  (echo ? "–" : MdCell(ResultsText(s))) + " | " +
+                  Fmt(generate_s) + " | " + KbText(hwm) + " |\n";
+    }
+    fleet_tput = fleet[0].Throughput();
+    fj["throughput_ratio"] = fleet[0].Throughput() / fleet[1].Throughput();
+    fj["server_vmrss_kb_after"] = KbJson(memory("VmRSS"));
+    j["fleet"] = fj;
+    md_fleet += "\nThroughput ratio CalibrateBatch / EchoBatch: " +
+                Fmt(fleet[0].Throughput() / fleet[1].Throughput()) +
+                ". Peak server memory (VmHWM, over the server's life so "
+                "far): " +
+                KbText(hwm_before_fleet) + " before the fleet, " +
+                KbText(hwm_after_fleet) + " after CalibrateBatch.\n";
+  }
+
+  const std::string load_end = LoadAverage();
+  j["load_average_end"] = load_end;
+  const std::optional<int64_t> hwm_end = memory("VmHWM");
+  jserver["peak_memory_kb"] = KbJson(hwm_end);
+  jserver["peak_memory"] = KbText(hwm_end);
+
+  // Targets of issue 3 ("Performance"), judged on this run.
+  Json targets = Json::Array();
+  std::string md_targets =
+      "## Targets\n\n| target | measured | verdict |\n|---|---|---|\n";
+  auto target = [&](const std::string& name, const std::string& goal,
+                    double measured, bool holds) {
+    Json t = Json::Object();
+    t["name"] = name;
+    t["target"] = goal;
+    t["measured"] = measured;
+    t["verdict"] = Verdict(measured, holds);
+    targets.Push(t);
+    md_targets += "| " + MdCell(goal) + " | " + Fmt(measured) + " | " +
+                  Verdict(measured, holds) + " |\n";
+  };
+  target("unary_p50_ratio", "Calibrate p50 ≤ 2 × Echo p50 (1 client)",
+         unary_p50_ratio_1, unary_p50_ratio_1 <= 2.0);
+  target("fleet_problems_per_s",
+         "CalibrateBatch ≥ 30,000 problems/s (fleet mode)", fleet_tput,
+         fleet_tput >= 30000);
+  target("stream_problems_per_s",
+         "CalibrateBatch ≥ 30,000 problems/s (best stream case)", stream_best,
+         stream_best >= 30000);
+  const double contention = unary_tput_8 / unary_tput_1;
+  target("unary_8_over_1",
+         "8 clients' Calibrate calls/s ≥ 0.8 × 1 client's (ratio)", contention,
+         contention >= 0.8);
+  j["targets"] = targets;
+
+  // Stop the spawned server.
+  std::string stop_note;
+  if (spawned) {
+    int code = 0;
+    std::string how;
+    spawned->Stop(&code, &how);
+    jserver["exit_status"] = code;
+    jserver["exit"] = how;
+    stop_note = "; stopped with SIGTERM: " + how;
+    if (code != 0) {
+      std::cerr << "tcpcal-bench load: the server did not exit cleanly (" << how
+                << ")" << spawned->LogTail() << "\n";
+    }
+  }
+  j["server"] = jserver;
+
+  std::string& md = report.markdown;
+  md = "# tcpcal-bench load\n\nServer " + address +
+       (spawned ? " (started by the bench" + stop_note + ")" : "") +
+       "; peak server memory " + KbText(hwm_end) +
+       ". Client on the same machine, " +
+       std::to_string(std::thread::hardware_concurrency()) +
+       " hardware threads; load average (1, 5, 15 min) " + load_start +
+       " at the start, " + load_end + " at the end.\n\n" + md_targets + "\n" +
+       md_unary + (md_unary.empty() ? "" : "\n") + md_stream +
+       (md_stream.empty() ? "" : "\n") + md_fleet +
+       (md_fleet.empty() ? "" : "\n");
+  if (!latency_plot.series.empty()) {
+    report.plots.emplace_back("load_latency.svg", latency_plot);
+    md += "![latency](load_latency.svg)\n\n";
+  }
+  if (!throughput_plot.series.empty()) {
+    report.plots.emplace_back("load_throughput.svg", throughput_plot);
+    md += "![throughput](load_throughput.svg)\n\n";
+  }
+  if (!ratio_plot.series.empty()) {
+    report.plots.emplace_back("load_ratio.svg", ratio_plot);
+    md += "![ratio](load_ratio.svg)\n";
+  }
+  if (!WriteReport(report, out, &error)) return fail(error);
+  return 0;
+}
+
+}  // namespace tcpcal::bench

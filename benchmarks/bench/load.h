@@ -1,0 +1,42 @@
+// Pieces of `tcpcal-bench load` (load.cc) that do not need a server, exposed
+// for bench_core_test: latency percentiles, /proc status parsing, the
+// server's listening line, and the synthetic 8-pose requests.
+#ifndef TCPCAL_BENCHMARKS_BENCH_LOAD_H_
+#define TCPCAL_BENCHMARKS_BENCH_LOAD_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tcpcal/v1/service.pb.h"
+
+namespace tcpcal::bench {
+
+// The q-quantile (0 <= q <= 1) of sorted values by the nearest-rank rule
+// (the smallest value with at least q of the values at or below it; q = 1
+// is the maximum). NaN when empty.
+double Percentile(const std::vector<double>& sorted, double q);
+
+// The value in kB of a "Name:   123 kB" line of a /proc/PID/status text
+// (e.g. name "VmHWM"); nullopt when missing or malformed.
+std::optional<int64_t> StatusFieldKb(const std::string& status_text,
+                                     const std::string& name);
+
+// Reads /proc/PID/status and returns StatusFieldKb of it; nullopt when the
+// process is not there or not readable.
+std::optional<int64_t> ProcStatusKb(int pid, const std::string& name);
+
+// "tcpcal-server listening on HOST:PORT" -> "HOST:PORT"; "" otherwise.
+std::string ParseListeningLine(const std::string& line);
+
+// Synthetic 8-pose request number index of a fleet (or a pool): seeded by
+// (seed, index) alone, so any request can be made without the others.
+// Robot "robotNNNNN" = index / tools, tool "toolK" = index % tools + 1;
+// one pin, tilted poses, touch noise 0.1 mm, no outliers. The request does
+// not save.
+v1::CalibrateRequest FleetRequest(uint64_t seed, int64_t index, int tools);
+
+}  // namespace tcpcal::bench
+
+#endif  // TCPCAL_BENCHMARKS_BENCH_LOAD_H_
