@@ -3,7 +3,9 @@
 what it wrote. JSON is parsed strictly (NaN / Infinity are refused: the writer
 must turn non-finite numbers into null), key figures must be present and
 finite, every SVG must parse as XML with an <svg> root and drawn series, every
-Markdown summary must exist. No timing assertions.
+Markdown summary must exist. `load` runs small against a tcpcal-server it
+starts itself (the one built beside tcpcal-bench) and against one started
+here (--server, --server-pid). No timing assertions.
 
 usage: bench_smoke.py TCPCAL_BENCH OUT_DIR SHARED_DATASETS_DIR
 """
@@ -11,6 +13,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -77,6 +80,115 @@ def check_outputs(directory, subcommand, min_svgs):
     return doc
 
 
+def check_stats(where, s, answered, latency=True, results=True):
+    check(s.get("answered") == answered,
+          f"{where}: answered {s.get('answered')}, expected {answered}")
+    check(s.get("error_count") == 0 and s.get("errors") == {},
+          f"{where}: errors {s.get('errors')}")
+    check(finite(s.get("throughput_per_s")) and s["throughput_per_s"] > 0,
+          f"{where}: throughput_per_s")
+    if results:
+        check(s.get("result_statuses") == {"STATUS_OK": answered},
+              f"{where}: result_statuses {s.get('result_statuses')}")
+    if latency:
+        lat = s.get("latency_us") or {}
+        qs = [lat.get(k) for k in ["p50", "p90", "p99", "max"]]
+        check(all(finite(q) and q > 0 for q in qs) and qs == sorted(qs),
+              f"{where}: latency percentiles {lat}")
+        check(lat.get("samples") == answered, f"{where}: latency samples")
+    else:
+        check(s.get("latency_us") is None, f"{where}: latency should be null")
+
+
+def check_load(bench, out):
+    # Bad usage is refused before any server starts.
+    run([bench, "load", "--duration", "0"], expect=2)
+    run([bench, "load", "--duration", "1", "--requests", "5"], expect=2)
+    run([bench, "load", "--modes", "unary,bogus"], expect=2)
+    p = run([bench, "load", "--server-binary", "/nonexistent/tcpcal-server",
+             "--out", os.path.join(out, "load_bad")], expect=2)
+    check("no tcpcal-server at /nonexistent" in p.stderr,
+          f"load: unclear missing-server error: {p.stderr[-300:]}")
+
+    # A spawned server, every mode, small.
+    ld = os.path.join(out, "load")
+    run([bench, "load", "--out", ld, "--requests", "200", "--clients", "1,2",
+         "--streams", "1,2", "--batch_size", "50", "--robots", "20",
+         "--tools", "2"])
+    doc = check_outputs(ld, "load", 3)
+    if doc:
+        srv = doc.get("server", {})
+        check(srv.get("spawned") is True, "load: server not spawned")
+        check(srv.get("exit_status") == 0,
+              f"load: server exit {srv.get('exit')}")
+        check(finite(srv.get("peak_memory_kb")) and srv["peak_memory_kb"] > 0,
+              "load: peak_memory_kb")
+        cases = doc.get("unary", {}).get("cases", [])
+        check([c.get("clients") for c in cases] == [1, 2], "load: unary cases")
+        for c in cases:
+            w = f"load unary {c.get('clients')}"
+            check_stats(w + " calibrate", c.get("calibrate", {}), 200)
+            check_stats(w + " echo", c.get("echo", {}), 200, results=False)
+            for k in ["latency_ratio_p50", "latency_ratio_p99",
+                      "throughput_ratio"]:
+                check(finite(c.get(k)) and c[k] > 0, f"{w}: {k}")
+        cases = doc.get("stream", {}).get("cases", [])
+        check([c.get("streams") for c in cases] == [1, 2],
+              "load: stream cases")
+        for c in cases:
+            w = f"load stream {c.get('streams')}"
+            check_stats(w + " calibrate", c.get("calibrate", {}), 200)
+            check_stats(w + " echo", c.get("echo", {}), 200, latency=False,
+                        results=False)
+            check(finite(c.get("throughput_ratio")), f"{w}: ratio")
+        f = doc.get("fleet", {})
+        check(f.get("problems") == 40, "load: fleet problems")
+        check_stats("load fleet calibrate", f.get("calibrate", {}), 40)
+        check_stats("load fleet echo", f.get("echo", {}), 40, latency=False,
+                    results=False)
+        check(finite(f.get("calibrate", {}).get("server_vmhwm_kb_after")),
+              "load: fleet VmHWM")
+        targets = doc.get("targets", [])
+        check(len(targets) == 4 and all(
+            t.get("verdict") in ("holds", "does not hold", "not measured")
+            for t in targets), f"load: targets {targets}")
+        check(finite(targets[0].get("measured")), "load: unary ratio target")
+        check(targets[3].get("verdict") == "not measured",
+              "load: 8-client target judged without 8 clients")
+
+    # A server started here, given by --server and --server-pid.
+    server = os.path.join(os.path.dirname(os.path.abspath(bench)), "..",
+                          "server", "tcpcal-server")
+    db = os.path.join(out, "load_ext", "tools.db")
+    os.makedirs(os.path.dirname(db), exist_ok=True)
+    proc = subprocess.Popen([server, "--listen=127.0.0.1:0", "--db=" + db],
+                            stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
+    try:
+        line = proc.stdout.readline()
+        check(line.startswith("tcpcal-server listening on "),
+              f"external server: {line!r}")
+        address = line.split()[-1]
+        ext = os.path.join(out, "load_ext", "out")
+        run([bench, "load", "--out", ext, "--server", address,
+             "--server-pid", str(proc.pid), "--modes", "unary", "--requests",
+             "50", "--clients", "1"])
+        doc = check_outputs(ext, "load", 2)
+        if doc:
+            srv = doc.get("server", {})
+            check(srv.get("spawned") is False and srv.get("address") ==
+                  address, f"load --server: server {srv}")
+            check(finite(srv.get("peak_memory_kb")),
+                  "load --server-pid: peak memory")
+            check("stream" not in doc and "fleet" not in doc,
+                  "load --modes unary ran other modes")
+            check_stats("load --server unary",
+                        doc["unary"]["cases"][0]["calibrate"], 50)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        check(proc.wait(timeout=30) == 0, "external server: exit status")
+
+
 def main():
     bench, out, datasets = sys.argv[1:4]
     shutil.rmtree(out, ignore_errors=True)
@@ -84,7 +196,7 @@ def main():
 
     # Usage and help.
     p = run([bench, "--help"])
-    for sub in ["accuracy", "sweep", "generate", "speed"]:
+    for sub in ["accuracy", "sweep", "generate", "speed", "load"]:
         check(sub in p.stdout, f"--help does not list {sub}")
         q = run([bench, sub, "--help"])
         check("--out" in q.stdout, f"{sub} --help does not list --out")
@@ -176,6 +288,8 @@ def main():
                 check(t.get("status") == "OK", f"speed {e}: status")
             check(finite(c.get("ratio_cauchy_over_closed_form")),
                   "speed: ratio")
+
+    check_load(bench, out)
 
     if failures:
         print(f"{len(failures)} check(s) failed")

@@ -1,8 +1,11 @@
 // Unit tests of tcpcal-bench's own pieces: the JSON writer, the SVG plot
 // helpers, the flag parser, the bench's closed-form estimator (against the
 // engine's least squares, which it must reproduce), the repetition-averaged
-// pairwise estimator and the judging of an estimate against truth.
+// pairwise estimator, the judging of an estimate against truth, and the
+// server-free pieces of `load` (percentiles, /proc parsing, the listening
+// line, the seeded fleet requests).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -14,7 +17,9 @@
 #include "benchmarks/bench/estimators.h"
 #include "benchmarks/bench/flags.h"
 #include "benchmarks/bench/json.h"
+#include "benchmarks/bench/load.h"
 #include "benchmarks/bench/svg_plot.h"
+#include "server/convert.h"
 #include "tests/support/synthetic.h"
 
 namespace tcpcal::bench {
@@ -240,6 +245,61 @@ TEST(Judge, ErrorChiSquareCoverageAndOutliers) {
   const Judgement u = Judge(e, truth);
   EXPECT_FALSE(u.as_expected);
   EXPECT_TRUE(std::isnan(u.error_mm));
+}
+
+TEST(Load, PercentileIsNearestRank) {
+  EXPECT_TRUE(std::isnan(Percentile({}, 0.5)));
+  const std::vector<double> one = {7};
+  EXPECT_EQ(Percentile(one, 0.0), 7);
+  EXPECT_EQ(Percentile(one, 1.0), 7);
+  std::vector<double> v;
+  for (int i = 1; i <= 100; ++i) v.push_back(i);
+  EXPECT_EQ(Percentile(v, 0.5), 50);
+  EXPECT_EQ(Percentile(v, 0.9), 90);
+  EXPECT_EQ(Percentile(v, 0.99), 99);
+  EXPECT_EQ(Percentile(v, 1.0), 100);
+  EXPECT_EQ(Percentile(v, 0.0), 1);
+  const std::vector<double> four = {1, 2, 3, 4};
+  EXPECT_EQ(Percentile(four, 0.5), 2);
+  EXPECT_EQ(Percentile(four, 0.51), 3);
+}
+
+TEST(Load, StatusFieldKb) {
+  const std::string status =
+      "Name:\ttcpcal-server\nVmPeak:\t  900000 kB\nVmHWM:\t   26256 kB\n"
+      "VmRSS:\t   20000 kB\nThreads:\t12\n";
+  EXPECT_EQ(StatusFieldKb(status, "VmHWM"), 26256);
+  EXPECT_EQ(StatusFieldKb(status, "VmRSS"), 20000);
+  EXPECT_FALSE(StatusFieldKb(status, "VmSwap").has_value());
+  EXPECT_FALSE(StatusFieldKb(status, "Threads").has_value());  // no kB
+  EXPECT_FALSE(StatusFieldKb("VmHWM:\tlots kB\n", "VmHWM").has_value());
+  // This process has a /proc entry; a pid that cannot exist has none.
+  EXPECT_GT(ProcStatusKb(static_cast<int>(getpid()), "VmHWM").value_or(0), 0);
+  EXPECT_FALSE(ProcStatusKb(0x3fffffff, "VmHWM").has_value());
+}
+
+TEST(Load, ParseListeningLine) {
+  EXPECT_EQ(ParseListeningLine("tcpcal-server listening on 127.0.0.1:4567\n"),
+            "127.0.0.1:4567");
+  EXPECT_EQ(ParseListeningLine("tcpcal-server listening on [::1]:80"),
+            "[::1]:80");
+  EXPECT_EQ(ParseListeningLine("tcpcal-server listening on \n"), "");
+  EXPECT_EQ(ParseListeningLine("E1213 something else"), "");
+}
+
+TEST(Load, FleetRequestsAreSeededPerIndexAndSolvable) {
+  const v1::CalibrateRequest a = FleetRequest(3, 12, 5);
+  EXPECT_EQ(a.SerializeAsString(), FleetRequest(3, 12, 5).SerializeAsString());
+  EXPECT_NE(a.SerializeAsString(), FleetRequest(3, 13, 5).SerializeAsString());
+  EXPECT_NE(a.SerializeAsString(), FleetRequest(4, 12, 5).SerializeAsString());
+  EXPECT_EQ(a.problem().robot(), "robot00002");
+  EXPECT_EQ(a.problem().tool(), "tool3");
+  EXPECT_EQ(a.problem().poses_size(), 8);
+  EXPECT_FALSE(a.save().save());
+  for (int i = 0; i < 20; ++i) {
+    const v1::Result r = SolveProblem(FleetRequest(1, i, 5).problem());
+    EXPECT_EQ(r.status(), v1::STATUS_OK) << i << ": " << r.message();
+  }
 }
 
 }  // namespace
