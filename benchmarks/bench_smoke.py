@@ -148,13 +148,22 @@ def check_load(bench, out):
                     results=False)
         check(finite(f.get("calibrate", {}).get("server_vmhwm_kb_after")),
               "load: fleet VmHWM")
-        targets = doc.get("targets", [])
-        check(len(targets) == 4 and all(
-            t.get("verdict") in ("holds", "does not hold", "not measured")
-            for t in targets), f"load: targets {targets}")
-        check(finite(targets[0].get("measured")), "load: unary ratio target")
-        check(targets[3].get("verdict") == "not measured",
-              "load: 8-client target judged without 8 clients")
+        targets = {t.get("name"): t for t in doc.get("targets", [])}
+        check(sorted(targets) == sorted(
+            ["unary_p50_ratio", "fleet_problems_per_s",
+             "stream_problems_per_s", "unary_8_over_1", "stream_8_over_1"]) and
+            all(t.get("verdict") in ("holds", "does not hold")
+                for n, t in targets.items() if finite(t.get("measured"))),
+            f"load: targets {targets}")
+        for n in ["unary_p50_ratio", "fleet_problems_per_s",
+                  "stream_problems_per_s"]:
+            check(finite(targets.get(n, {}).get("measured")),
+                  f"load: target {n} not measured")
+        for n in ["unary_8_over_1", "stream_8_over_1"]:
+            t = targets.get(n, {})
+            check(t.get("measured") is None and
+                  t.get("verdict") == "not measured",
+                  f"load: {n} judged without 8 clients: {t}")
 
     # A server started here, given by --server and --server-pid.
     server = os.path.join(os.path.dirname(os.path.abspath(bench)), "..",

@@ -456,7 +456,7 @@ void SortLatencies(Stats* s) {
 struct Settings {
   double duration_s = 0;
   int64_t requests = 0;
-  int batch_size = 2000;
+  int batch_size = 10000;
   StreamOptions stream_options;
 };
 
@@ -941,6 +941,7 @@ int RunLoad(const std::vector<std::string>& args) {
   double unary_p50_ratio_1 = kNan;
   double unary_tput_1 = kNan, unary_tput_8 = kNan;
   double stream_best = kNan;
+  double stream_tput_1 = kNan, stream_tput_8 = kNan;
   double fleet_tput = kNan;
   std::optional<int64_t> hwm_before_fleet, hwm_after_fleet;
 
@@ -1094,6 +1095,8 @@ int RunLoad(const std::vector<std::string>& args) {
       cj["throughput_ratio"] = r;
       cases.Push(cj);
       if (!(cal.Throughput() <= stream_best)) stream_best = cal.Throughput();
+      if (c == 1) stream_tput_1 = cal.Throughput();
+      if (c == 8) stream_tput_8 = cal.Throughput();
       tput_cal.x.push_back(c);
       tput_cal.y.push_back(cal.Throughput());
       tput_echo.x.push_back(c);
@@ -1216,6 +1219,10 @@ int RunLoad(const std::vector<std::string>& args) {
   target("unary_8_over_1",
          "8 clients' Calibrate calls/s ≥ 0.8 × 1 client's (ratio)", contention,
          contention >= 0.8);
+  const double stream_contention = stream_tput_8 / stream_tput_1;
+  target("stream_8_over_1",
+         "8 streams' CalibrateBatch problems/s ≥ 0.8 × 1 stream's (ratio)",
+         stream_contention, stream_contention >= 0.8);
   j["targets"] = targets;
 
   // Stop the spawned server.
