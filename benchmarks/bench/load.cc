@@ -513,10 +513,16 @@ Stats RunStreams(bool echo, std::vector<std::unique_ptr<Client>>& clients,
   Budget budget(settings.duration_s, settings.requests);
   Stats merged;
   const int n = static_cast<int>(clients.size());
+  // Problems per stream RPC. With a request count, every stream gets a
+  // share even when the count is below streams x batch_size.
+  int64_t take = settings.batch_size;
+  if (settings.requests > 0) {
+    take = std::min<int64_t>(take, (settings.requests + n - 1) / n);
+  }
   std::vector<std::vector<v1::CalibrateRequest>> batches(
       static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < settings.batch_size; ++k) {
+    for (int64_t k = 0; k < take; ++k) {
       batches[static_cast<size_t>(i)].push_back(
           pool[(static_cast<size_t>(i) * 7919 + k) % pool.size()]);
     }
@@ -528,16 +534,11 @@ Stats RunStreams(bool echo, std::vector<std::unique_ptr<Client>>& clients,
         const std::vector<v1::CalibrateRequest>& full =
             batches[static_cast<size_t>(i)];
         std::vector<Clock::time_point> sent(full.size());
-        // With a request count, every stream gets a share even when the
-        // count is below streams x batch_size.
-        int64_t take = settings.batch_size;
-        if (settings.requests > 0) {
-          take = std::min<int64_t>(take, (settings.requests + n - 1) / n);
-        }
         int64_t b = 0;
         while ((b = budget.Take(take)) > 0) {
           s->stream_calls += 1;
           if (echo) {
+            // Only a last, shorter RPC copies a prefix first.
             const absl::Status status =
                 b == static_cast<int64_t>(full.size())
                     ? client.EchoBatch(full, settings.stream_options)
@@ -702,10 +703,11 @@ int RunLoad(const std::vector<std::string>& args) {
       "tcpcal-bench load [flags]",
       "Load on a tcpcal-server over gRPC, out of process. Without --server\n"
       "it starts its own (--server-binary on 127.0.0.1:0 with a temporary\n"
-      "database, its log in that temporary folder) and stops it with\n"
-      "SIGTERM at the end, expecting exit status 0. Requests are seeded\n"
-      "synthetic 8-pose problems (one pin, tilted poses, noise 0.1 mm; the\n"
-      "server's default robust solve with covariance; nothing is saved).\n"
+      "database and its log in a temporary folder, removed afterwards) and\n"
+      "stops it with SIGTERM at the end, expecting exit status 0. Requests\n"
+      "are seeded synthetic 8-pose problems (one pin, tilted poses, noise\n"
+      "0.1 mm; the server's default robust solve with covariance; nothing\n"
+      "is saved).\n"
       "Each case runs against CalibrationService, then the same load with\n"
       "the same payloads against EchoService (no work: bare gRPC), so\n"
       "service / echo reads as the service's cost.\n"
