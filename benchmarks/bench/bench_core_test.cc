@@ -302,5 +302,36 @@ TEST(Load, FleetRequestsAreSeededPerIndexAndSolvable) {
   }
 }
 
+TEST(Load, MovedFleetRequestsKeepTheTcp) {
+  const v1::CalibrateRequest tmpl = FleetRequest(1, 3, 5);
+  const v1::Result base = SolveProblem(tmpl.problem());
+  ASSERT_EQ(base.status(), v1::STATUS_OK) << base.message();
+  const v1::CalibrateRequest a = MovedFleetRequest(tmpl, 9, 123, 5);
+  EXPECT_EQ(a.SerializeAsString(),
+            MovedFleetRequest(tmpl, 9, 123, 5).SerializeAsString());
+  EXPECT_NE(a.SerializeAsString(),
+            MovedFleetRequest(tmpl, 9, 124, 5).SerializeAsString());
+  EXPECT_EQ(a.problem().robot(), "robot00024");
+  EXPECT_EQ(a.problem().tool(), "tool4");
+  ASSERT_EQ(a.problem().poses_size(), 8);
+  double moved_mm = 0;
+  for (int k = 0; k < 8; ++k) {
+    const v1::Vector3& p = a.problem().poses(k).position();
+    const v1::Vector3& q = tmpl.problem().poses(k).position();
+    moved_mm =
+        std::max(moved_mm, std::abs(p.x() - q.x()) + std::abs(p.y() - q.y()) +
+                               std::abs(p.z() - q.z()));
+  }
+  EXPECT_GT(moved_mm, 1.0);
+  for (int64_t index : {0, 1, 77, 49999}) {
+    const v1::Result r =
+        SolveProblem(MovedFleetRequest(tmpl, 9, index, 5).problem());
+    ASSERT_EQ(r.status(), v1::STATUS_OK) << index << ": " << r.message();
+    EXPECT_NEAR(r.tcp().x(), base.tcp().x(), 1e-6) << index;
+    EXPECT_NEAR(r.tcp().y(), base.tcp().y(), 1e-6) << index;
+    EXPECT_NEAR(r.tcp().z(), base.tcp().z(), 1e-6) << index;
+  }
+}
+
 }  // namespace
 }  // namespace tcpcal::bench

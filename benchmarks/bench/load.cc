@@ -83,25 +83,40 @@ std::string ParseListeningLine(const std::string& line) {
   return address.find(':') == std::string::npos ? "" : address;
 }
 
-v1::CalibrateRequest FleetRequest(uint64_t seed, int64_t index, int tools) {
-  // SplitMix64 of (seed, index): independent streams per request.
-  uint64_t z = seed * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(index) +
-               0x632BE59BD9B4E019ull;
+namespace {
+
+uint64_t SplitMix64(uint64_t z) {
+  z += 0x9E3779B97F4A7C15ull;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  z ^= z >> 31;
-  std::mt19937_64 rng(z);
+  return z ^ (z >> 31);
+}
+
+uint64_t RequestSeed(uint64_t seed, int64_t index) {
+  return SplitMix64(seed * 0x9E3779B97F4A7C15ull +
+                    static_cast<uint64_t>(index) + 0x632BE59BD9B4E019ull);
+}
+
+void Label(int64_t index, int tools, v1::Problem* problem) {
+  char robot[32];
+  std::snprintf(robot, sizeof(robot), "robot%05lld",
+                static_cast<long long>(index / std::max(1, tools)));
+  problem->set_robot(robot);
+  problem->set_tool("tool" + std::to_string(index % std::max(1, tools) + 1));
+}
+
+}  // namespace
+
+v1::CalibrateRequest FleetRequest(uint64_t seed, int64_t index, int tools) {
+  // Independent streams per request.
+  std::mt19937_64 rng(RequestSeed(seed, index));
   testing::SyntheticSpec spec;
   spec.poses_per_group = 8;
   spec.sigma_mm = 0.1;
   const testing::SyntheticProblem sp = testing::MakeSynthetic(spec, rng);
   v1::CalibrateRequest request;
   v1::Problem* problem = request.mutable_problem();
-  char robot[32];
-  std::snprintf(robot, sizeof(robot), "robot%05lld",
-                static_cast<long long>(index / std::max(1, tools)));
-  problem->set_robot(robot);
-  problem->set_tool("tool" + std::to_string(index % std::max(1, tools) + 1));
+  Label(index, tools, problem);
   problem->set_method(v1::METHOD_MULTI_APPROACH);
   problem->set_source("tcpcal-bench load");
   for (const FlangePose& pose : sp.problem.poses) {
@@ -116,6 +131,41 @@ v1::CalibrateRequest FleetRequest(uint64_t seed, int64_t index, int tools) {
     p->mutable_quaternion()->set_y(q.y());
     p->mutable_quaternion()->set_z(q.z());
     p->set_group(pose.group);
+  }
+  return request;
+}
+
+v1::CalibrateRequest MovedFleetRequest(const v1::CalibrateRequest& tmpl,
+                                       uint64_t seed, int64_t index,
+                                       int tools) {
+  uint64_t z = RequestSeed(seed ^ 0xF1EE7ull, index);
+  auto uniform = [&z] {  // [0, 1), 53 bits
+    z = SplitMix64(z);
+    return static_cast<double>(z >> 11) * 0x1.0p-53;
+  };
+  const double angle = (2 * uniform() - 1) * M_PI;
+  const Eigen::Vector3d shift(400 * uniform() - 200, 400 * uniform() - 200,
+                              400 * uniform() - 200);
+  const Eigen::Quaterniond turn(
+      Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
+  v1::CalibrateRequest request = tmpl;
+  v1::Problem* problem = request.mutable_problem();
+  Label(index, tools, problem);
+  for (v1::Pose& pose : *problem->mutable_poses()) {
+    v1::Vector3* p = pose.mutable_position();
+    const Eigen::Vector3d moved =
+        turn * Eigen::Vector3d(p->x(), p->y(), p->z()) + shift;
+    p->set_x(moved.x());
+    p->set_y(moved.y());
+    p->set_z(moved.z());
+    v1::Quaternion* q = pose.mutable_quaternion();
+    const Eigen::Quaterniond r =
+        (turn * Eigen::Quaterniond(q->w(), q->x(), q->y(), q->z()))
+            .normalized();
+    q->set_w(r.w());
+    q->set_x(r.x());
+    q->set_y(r.y());
+    q->set_z(r.z());
   }
   return request;
 }
@@ -581,9 +631,11 @@ Stats RunStreams(bool echo, std::vector<std::unique_ptr<Client>>& clients,
   return merged;
 }
 
-// Fleet: problems 0 .. total-1 made on the fly (FleetRequest), split over
-// the clients (client i takes i, i + n, ...), one stream each.
+// Fleet: problems 0 .. total-1 made on the fly (MovedFleetRequest of
+// templates[index % templates.size()]), split over the clients (client i
+// takes i, i + n, ...), one stream each.
 Stats RunFleet(bool echo, std::vector<std::unique_ptr<Client>>& clients,
+               const std::vector<v1::CalibrateRequest>& templates,
                uint64_t seed, int64_t total, int tools,
                const Settings& settings, std::atomic<int64_t>* done,
                double* generate_s, const std::function<void()>& tick) {
@@ -597,7 +649,9 @@ Stats RunFleet(bool echo, std::vector<std::unique_ptr<Client>>& clients,
         int64_t next = i;  // global index of the next problem
         auto make = [&](v1::CalibrateRequest* request) {
           const Clock::time_point a = Clock::now();
-          *request = FleetRequest(seed, next, tools);
+          *request = MovedFleetRequest(
+              templates[static_cast<size_t>(next) % templates.size()], seed,
+              next, tools);
           gen[static_cast<size_t>(i)] += Seconds(Clock::now() - a);
           next += n;
         };
@@ -694,6 +748,7 @@ int RunLoad(const std::vector<std::string>& args) {
   int robots = 10000;
   int tools = 5;
   int fleet_streams = 1;
+  int fleet_templates = 1024;
   int pool_size = 64;
   int seed = 1;
   Settings settings;
@@ -723,9 +778,12 @@ int RunLoad(const std::vector<std::string>& args) {
       "          answers the stream as a whole), errors; ratio of the\n"
       "          throughputs.\n"
       "  fleet   --robots x --tools problems, made on the fly (the client\n"
-      "          never holds the fleet), through CalibrateBatch on\n"
-      "          --fleet_streams streams, then EchoBatch; problems/s,\n"
-      "          result statuses, peak server memory.\n"
+      "          never holds the fleet: each is one of --fleet_templates\n"
+      "          generated problems moved by its own seeded rigid motion of\n"
+      "          the world frame, distinct poses, the same TCP), through\n"
+      "          CalibrateBatch on --fleet_streams streams, then EchoBatch;\n"
+      "          problems/s, result statuses, peak server memory, and the\n"
+      "          client's time making the requests.\n"
       "unary and stream cases each run for --duration seconds or\n"
       "--requests requests (give one; default --duration 3). Peak server\n"
       "memory is VmHWM of /proc/PID/status of the spawned server, or of\n"
@@ -771,6 +829,9 @@ int RunLoad(const std::vector<std::string>& args) {
   flags.AddInt("fleet_streams", &fleet_streams, 1, 64,
                "fleet: concurrent CalibrateBatch streams (each its own "
                "connection)");
+  flags.AddInt("fleet_templates", &fleet_templates, 1, 1000000,
+               "fleet: distinct generated problems, each fleet problem one "
+               "of them moved by its own rigid motion of the world");
   flags.AddInt("pool", &pool_size, 1, 100000,
                "distinct requests cycled through in unary and stream mode");
   flags.AddInt("seed", &seed, 0, 2147483647, "random seed");
@@ -1131,8 +1192,14 @@ int RunLoad(const std::vector<std::string>& args) {
     std::vector<std::unique_ptr<Client>> clients =
         MakeClients(address, fleet_streams, &error);
     if (clients.empty()) return fail(error);
+    std::vector<v1::CalibrateRequest> templates;
+    for (int64_t i = 0; i < std::min<int64_t>(fleet_templates, fleet_total);
+         ++i) {
+      templates.push_back(FleetRequest(static_cast<uint64_t>(seed), i, tools));
+    }
     hwm_before_fleet = memory("VmHWM");
     Json fj = Json::Object();
+    fj["templates"] = static_cast<int64_t>(templates.size());
     fj["robots"] = robots;
     fj["tools"] = tools;
     fj["problems"] = fleet_total;
@@ -1141,7 +1208,9 @@ int RunLoad(const std::vector<std::string>& args) {
     md_fleet = "## Fleet through CalibrateBatch\n\n" + std::to_string(robots) +
                " robots × " + std::to_string(tools) +
                " tools = " + std::to_string(fleet_total) +
-               " eight-pose problems, made on the fly, on " +
+               " eight-pose problems, made on the fly (" +
+               std::to_string(std::min<int64_t>(fleet_templates, fleet_total)) +
+               " generated, each moved rigidly per problem), on " +
                std::to_string(fleet_streams) +
                " stream(s); then the same problems through EchoBatch.\n\n"
                "| service | problems/s | seconds | p50 µs | p99 µs | errors | "
@@ -1156,8 +1225,8 @@ int RunLoad(const std::vector<std::string>& args) {
                         static_cast<long>(fleet_total));
       double generate_s = 0;
       fleet[k] =
-          RunFleet(echo, clients, static_cast<uint64_t>(seed), fleet_total,
-                   tools, settings, &done, &generate_s,
+          RunFleet(echo, clients, templates, static_cast<uint64_t>(seed),
+                   fleet_total, tools, settings, &done, &generate_s,
                    [&] { progress.Update(static_cast<long>(done.load())); });
       progress.Finish();
       const std::optional<int64_t> hwm = memory("VmHWM");

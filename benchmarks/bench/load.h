@@ -37,6 +37,15 @@ std::string ParseListeningLine(const std::string& line);
 // not save.
 v1::CalibrateRequest FleetRequest(uint64_t seed, int64_t index, int tools);
 
+// Fleet problem number index, cheaply (a few hundred ns instead of the
+// generator's ~15 us, which on a 2-core machine would compete with the
+// server): the template moved by a rigid motion of the world frame seeded
+// by (seed, index) (rotation about world z, shift within +-200 mm per
+// axis), labelled as FleetRequest labels it. Every pose and pin moves with
+// the world; the TCP (flange frame) is the template's.
+v1::CalibrateRequest MovedFleetRequest(const v1::CalibrateRequest& tmpl,
+                                       uint64_t seed, int64_t index, int tools);
+
 }  // namespace tcpcal::bench
 
 #endif  // TCPCAL_BENCHMARKS_BENCH_LOAD_H_
