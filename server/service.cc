@@ -8,6 +8,7 @@
 #include <mutex>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
@@ -153,16 +154,21 @@ class CalibrateReactor final : public grpc::ServerUnaryReactor {
 
 // CalibrateBatch. The stream is read ahead only while fewer than the window
 // of problems are unanswered; read problems are solved in slices on the
-// solver pool (behind any unary call) and their results are written as soon
-// as they are ready, those that finish while a write is in progress going
-// together in the next message.
+// solver pool (behind any unary call) and each slice's results are written
+// as soon as it is done, those that finish while a write is in progress
+// going together in the next message.
 class BatchReactor final
     : public grpc::ServerBidiReactor<v1::BatchRequestChunk,
                                      v1::BatchResponseChunk> {
  public:
-  // Problems per pool task: big enough to amortise the hand-off, small
-  // enough that both workers get work from a small chunk.
-  static constexpr int kSlice = 8;
+  // A pool task solves a slice of a message's problems and hands its
+  // results to the writer together: up to kSlice problems or kSlicePoses
+  // poses, so that the hand-off and the write are amortised over several
+  // results (with many streams a write per result would cost more than the
+  // solves), yet a result waits for at most about a millisecond of other
+  // solves.
+  static constexpr int kSlice = 16;
+  static constexpr int kSlicePoses = 1024;
 
   explicit BatchReactor(CalibrationServiceImpl* service) : service_(service) {
     StartRead(&in_);
@@ -187,16 +193,24 @@ class BatchReactor final
     }
     auto chunk = std::make_shared<v1::BatchRequestChunk>();
     chunk->Swap(&in_);
+    std::vector<std::pair<int, int>> slices;
+    for (int begin = 0, poses = 0, i = 0; i < count; ++i) {
+      poses += chunk->requests(i).problem().poses_size();
+      if (i + 1 == count || i + 1 - begin == kSlice || poses >= kSlicePoses) {
+        slices.emplace_back(begin, i + 1);
+        begin = i + 1;
+        poses = 0;
+      }
+    }
     int64_t first = 0;
     {
       std::lock_guard<std::mutex> lock(mu_);
       first = next_index_;
       next_index_ += count;
       unanswered_ += count;
-      tasks_ += (count + kSlice - 1) / kSlice;
+      tasks_ += static_cast<int>(slices.size());
     }
-    for (int begin = 0; begin < count; begin += kSlice) {
-      const int end = std::min(count, begin + kSlice);
+    for (const auto& [begin, end] : slices) {
       const bool queued =
           service_->solver()->SubmitBulk([this, chunk, first, begin, end] {
             Solve(*chunk, first, begin, end);
@@ -300,23 +314,23 @@ class BatchReactor final
 
   void Solve(const v1::BatchRequestChunk& chunk, int64_t first, int begin,
              int end) {
-    for (int i = begin; i < end; ++i) {
-      if (cancelled_.load()) {
-        std::lock_guard<std::mutex> lock(mu_);
-        unanswered_ -= end - i;
-        break;
-      }
-      v1::CalibrateResponse response =
-          service_->Handle(chunk.requests(i), &cancelled_);
-      Act(Update([&] {
-        ++counts_[std::clamp<int>(response.result().status(), 0,
+    std::vector<v1::CalibrateResponse> responses;
+    responses.reserve(end - begin);
+    for (int i = begin; i < end && !cancelled_.load(); ++i) {
+      responses.push_back(service_->Handle(chunk.requests(i), &cancelled_));
+    }
+    Act(Update([&] {
+      // Problems skipped for a cancellation are never answered.
+      unanswered_ -= (end - begin) - static_cast<int>(responses.size());
+      for (size_t k = 0; k < responses.size(); ++k) {
+        ++counts_[std::clamp<int>(responses[k].result().status(), 0,
                                   counts_.size() - 1)];
         v1::BatchResultItem* item = pending_.add_items();
-        item->set_index(first + i);
-        *item->mutable_response() = std::move(response);
-      }));
-    }
-    Act(Update([this] { --tasks_; }));
+        item->set_index(first + begin + static_cast<int64_t>(k));
+        *item->mutable_response() = std::move(responses[k]);
+      }
+      --tasks_;
+    }));
   }
 
   CalibrationServiceImpl* const service_;
