@@ -78,7 +78,12 @@ std::string DriftText(const v1::Drift& drift) {
                          drift.exceeds_limit() ? " OVER LIMIT" : "");
 }
 
-// Calibrate: admission, then the solve on the solver pool.
+// Problems up to this size (well under 0.1 ms to solve) may be solved on the
+// gRPC thread that received them when the solver pool is idle, counted
+// against the pool's bound.
+constexpr int kSolveHerePoses = 64;
+
+// Calibrate: admission, then the solve within the solver pool's bound.
 class CalibrateReactor final : public grpc::ServerUnaryReactor {
  public:
   CalibrateReactor(CalibrationServiceImpl* service,
@@ -94,6 +99,12 @@ class CalibrateReactor final : public grpc::ServerUnaryReactor {
           grpc::StatusCode::RESOURCE_EXHAUSTED,
           absl::StrCat("problem.poses: ", poses,
                        " poses, over the server's limit of ", limit)));
+      return;
+    }
+    // A small problem is solved right here when the solver pool is idle:
+    // the hand-off to a worker would cost more than the solve.
+    if (poses <= kSolveHerePoses &&
+        service_->solver()->TryRunHere([this] { Run(); })) {
       return;
     }
     if (!service_->solver()->TrySubmit([this] { Run(); })) {

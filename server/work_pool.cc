@@ -6,10 +6,11 @@
 namespace tcpcal {
 
 WorkPool::WorkPool(std::string name, int threads, int max_queued)
-    : name_(std::move(name)), max_queued_(std::max(0, max_queued)) {
-  threads = std::max(1, threads);
-  workers_.reserve(threads);
-  for (int i = 0; i < threads; ++i) workers_.emplace_back([this] { Work(); });
+    : name_(std::move(name)),
+      threads_(std::max(1, threads)),
+      max_queued_(std::max(0, max_queued)) {
+  workers_.reserve(threads_);
+  for (int i = 0; i < threads_; ++i) workers_.emplace_back([this] { Work(); });
 }
 
 WorkPool::~WorkPool() {
@@ -35,6 +36,24 @@ bool WorkPool::TrySubmit(Task task) {
   return true;
 }
 
+bool WorkPool::TryRunHere(const Task& task) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (stopping_ || !interactive_.empty() || !bulk_.empty() || running_ > 0) {
+      return false;
+    }
+    ++running_;
+  }
+  task();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    --running_;
+  }
+  // A worker may have waited for the share this task held.
+  ready_.notify_one();
+  return true;
+}
+
 bool WorkPool::SubmitBulk(Task task) {
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -55,16 +74,21 @@ void WorkPool::Work() {
   for (;;) {
     ++idle_;
     ready_.wait(lock, [this] {
-      return stopping_ || !interactive_.empty() || !bulk_.empty();
+      const bool work = !interactive_.empty() || !bulk_.empty();
+      return (work && running_ < threads()) || (stopping_ && !work);
     });
     --idle_;
     std::deque<Task>& queue = !interactive_.empty() ? interactive_ : bulk_;
     if (queue.empty()) return;  // stopping and drained
     Task task = std::move(queue.front());
     queue.pop_front();
+    ++running_;
     lock.unlock();
     task();
     lock.lock();
+    --running_;
+    // Another worker may have waited for this share (after a TryRunHere).
+    ready_.notify_one();
   }
 }
 

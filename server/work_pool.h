@@ -31,6 +31,13 @@ class WorkPool {
   // already wait, or after Stop().
   bool TrySubmit(Task task);
 
+  // Runs a short interactive task on the calling thread when the pool is
+  // idle (nothing running, nothing queued): it counts against the pool's
+  // bound like a worker's task, and the caller saves the hand-off to a
+  // worker (about 25 us on loopback, more than a small solve). Under load
+  // the workers do the work. Returns false, running nothing, otherwise.
+  bool TryRunHere(const Task& task);
+
   // A bulk task (a slice of a batch stream). Always queued: callers bound
   // their own number in flight (each stream has a window). Returns false
   // after Stop().
@@ -39,19 +46,22 @@ class WorkPool {
   // Refuses new tasks from now on; queued ones still run.
   void Stop();
 
-  int threads() const { return static_cast<int>(workers_.size()); }
+  int threads() const { return threads_; }
   int max_queued() const { return max_queued_; }
 
  private:
   void Work();
 
   const std::string name_;
+  const int threads_;
   const int max_queued_;
   std::mutex mu_;
   std::condition_variable ready_;
   std::deque<Task> interactive_;
   std::deque<Task> bulk_;
   int idle_ = 0;
+  // Tasks running, on workers or on a caller (TryRunHere); at most threads.
+  int running_ = 0;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 };

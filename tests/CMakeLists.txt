@@ -47,6 +47,9 @@ tcpcal_add_test(store_test SOURCES store_test.cc
 # Client-side stubs of the standard gRPC protocols the tests speak.
 add_subdirectory(proto)
 
+# The server's bounded solver pool.
+tcpcal_add_test(work_pool_test SOURCES work_pool_test.cc LIBS tcpcal::service)
+
 # The gRPC service in process: a real server on 127.0.0.1, real SQLite.
 tcpcal_add_test(server_test SOURCES server_test.cc
   LIBS tcpcal::service tcpcal::rpc_client tcpcal_test_health)
