@@ -102,8 +102,9 @@ class CalibrateReactor final : public grpc::ServerUnaryReactor {
       return;
     }
     // A small problem is solved right here when the solver pool is idle:
-    // the hand-off to a worker would cost more than the solve.
-    if (poses <= kSolveHerePoses &&
+    // the hand-off to a worker would cost more than the solve. Not one to
+    // save: a commit waits for the disk, which a gRPC thread must not.
+    if (poses <= kSolveHerePoses && !request_->save().save() &&
         service_->solver()->TryRunHere([this] { Run(); })) {
       return;
     }
