@@ -437,7 +437,8 @@ class Progress {
 // Prints the results; the exit code they call for.
 int Finish(const SolveFlags& flags, const v1::BatchResponse& response,
            bool refused, std::ostream& out) {
-  out << (flags.json ? ToJson(response) : ToTable(response));
+  out << (flags.json ? BatchToJson(response, flags.threads)
+                     : ToTable(response));
   if (refused) return kExitRefused;
   for (const v1::Result& r : response.results()) {
     if (r.status() != v1::STATUS_OK) return kExitNotOk;

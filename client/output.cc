@@ -4,9 +4,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "server/batch.h"
 
 namespace tcpcal {
 
@@ -24,6 +27,43 @@ std::string ToJson(const google::protobuf::Message& message) {
                         std::string(status.message()), "\"}\n");
   }
   if (json.empty() || json.back() != '\n') json += '\n';
+  return json;
+}
+
+std::string BatchToJson(const v1::BatchResponse& response, int threads) {
+  // Below this, one call is as fast and certainly the same.
+  constexpr int kParallelFrom = 64;
+  const int count = response.results_size();
+  if (count < kParallelFrom) return ToJson(response);
+  std::vector<std::string> parts(count);
+  BatchOptions options;
+  options.threads = threads;
+  ParallelFor(count, options, [&](int i) {
+    // {"results": [...]} nests each result two levels deep: protobuf
+    // indents one space a level, so its lines get two more.
+    const std::string alone = ToJson(response.results(i));
+    std::string& part = parts[i];
+    part.reserve(alone.size() + alone.size() / 16);
+    size_t start = 0;
+    while (start < alone.size()) {
+      size_t end = alone.find('\n', start);
+      if (end == std::string::npos) end = alone.size();
+      if (end > start)
+        absl::StrAppend(&part, "  ", alone.substr(start, end - start));
+      start = end + 1;
+      if (start < alone.size()) part += '\n';
+    }
+  });
+  size_t size = 32;
+  for (const std::string& part : parts) size += part.size() + 2;
+  std::string json;
+  json.reserve(size);
+  json += "{\n \"results\": [\n";
+  for (int i = 0; i < count; ++i) {
+    json += parts[i];
+    json += i + 1 < count ? ",\n" : "\n";
+  }
+  json += " ]\n}\n";
   return json;
 }
 
