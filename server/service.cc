@@ -87,11 +87,25 @@ constexpr int kSolveHerePoses = 64;
 class CalibrateReactor final : public grpc::ServerUnaryReactor {
  public:
   CalibrateReactor(CalibrationServiceImpl* service,
-                   const v1::CalibrateRequest* request,
-                   v1::CalibrateResponse* response)
-      : service_(service), request_(request), response_(response) {}
+                   const grpc::ByteBuffer* request, grpc::ByteBuffer* response)
+      : service_(service), out_(response) {
+    grpc::ByteBuffer bytes = *request;  // shares the slices
+    parsed_ = grpc::SerializationTraits<v1::CalibrateRequest>::Deserialize(
+                  &bytes, &request_storage_)
+                  .ok();
+    if (!parsed_) request_bytes_ = request->Length();
+  }
 
   void Start() {
+    if (!parsed_) {
+      Done(grpc::Status(
+          grpc::StatusCode::INVALID_ARGUMENT,
+          absl::StrCat("request: ", request_bytes_,
+                       " bytes that do not parse as a tcpcal.v1."
+                       "CalibrateRequest (a client of another API version, "
+                       "or a corrupt message?)")));
+      return;
+    }
     const int poses = request_->problem().poses_size();
     const int limit = service_->limits().max_poses_per_problem;
     if (poses > limit) {
@@ -154,12 +168,23 @@ class CalibrateReactor final : public grpc::ServerUnaryReactor {
                                  ToolName(problem.robot(), problem.tool()),
                                  problem.poses_size(), outcome,
                                  MillisecondsSince(start_));
-    Finish(status);
+    if (!status.ok()) {
+      Finish(status);
+      return;
+    }
+    bool own_buffer = false;
+    Finish(grpc::SerializationTraits<v1::CalibrateResponse>::Serialize(
+        *response_, out_, &own_buffer));
   }
 
   CalibrationServiceImpl* const service_;
-  const v1::CalibrateRequest* const request_;
-  v1::CalibrateResponse* const response_;
+  v1::CalibrateRequest request_storage_;
+  v1::CalibrateResponse response_storage_;
+  const v1::CalibrateRequest* const request_ = &request_storage_;
+  v1::CalibrateResponse* const response_ = &response_storage_;
+  grpc::ByteBuffer* const out_;
+  bool parsed_ = false;
+  size_t request_bytes_ = 0;
   const Clock::time_point start_ = Clock::now();
   std::atomic<bool> cancelled_{false};
 };
@@ -170,8 +195,7 @@ class CalibrateReactor final : public grpc::ServerUnaryReactor {
 // as soon as it is done, those that finish while a write is in progress
 // going together in the next message.
 class BatchReactor final
-    : public grpc::ServerBidiReactor<v1::BatchRequestChunk,
-                                     v1::BatchResponseChunk> {
+    : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
   // A pool task solves a slice of a message's problems and hands its
   // results to the writer together: up to kSlice problems or kSlicePoses
@@ -183,12 +207,27 @@ class BatchReactor final
   static constexpr int kSlicePoses = 1024;
 
   explicit BatchReactor(CalibrationServiceImpl* service) : service_(service) {
-    StartRead(&in_);
+    StartRead(&in_bytes_);
   }
 
   void OnReadDone(bool ok) override {
     if (!ok) {
       Act(Update([this] { reads_done_ = true; }));
+      return;
+    }
+    ++messages_;
+    if (!grpc::SerializationTraits<v1::BatchRequestChunk>::Deserialize(
+             &in_bytes_, &in_)
+             .ok()) {
+      Act(Update([&] {
+        error_ = grpc::Status(
+            grpc::StatusCode::INVALID_ARGUMENT,
+            absl::StrCat("message ", messages_, " of the stream (after ",
+                         next_index_,
+                         " requests): bytes that do not parse as a "
+                         "tcpcal.v1.BatchRequestChunk"));
+        reads_done_ = true;
+      }));
       return;
     }
     const int count = in_.requests_size();
@@ -317,8 +356,15 @@ class BatchReactor final
   }
 
   void Act(const Actions& actions) {
-    if (actions.write) StartWrite(&out_);
-    if (actions.read) StartRead(&in_);
+    if (actions.write) {
+      // out_ is this write's alone until OnWriteDone (writing_).
+      bool own_buffer = false;
+      out_bytes_.Clear();
+      grpc::SerializationTraits<v1::BatchResponseChunk>::Serialize(
+          out_, &out_bytes_, &own_buffer);
+      StartWrite(&out_bytes_);
+    }
+    if (actions.read) StartRead(&in_bytes_);
     if (actions.finish) Finish(final_status_);
   }
 
@@ -350,8 +396,11 @@ class BatchReactor final
   std::atomic<bool> cancelled_{false};
 
   std::mutex mu_;
-  v1::BatchRequestChunk in_;        // the read in progress
+  grpc::ByteBuffer in_bytes_;       // the read in progress
+  v1::BatchRequestChunk in_;        // the last read, parsed
   v1::BatchResponseChunk out_;      // the write in progress
+  grpc::ByteBuffer out_bytes_;      // out_, serialized
+  int messages_ = 0;                // read so far
   v1::BatchResponseChunk pending_;  // results waiting for the next write
   bool read_paused_ = false;        // a read is due once the window allows
   bool reads_done_ = false;         // no more reads: end of stream or error
@@ -368,8 +417,7 @@ class BatchReactor final
 
 // A stream refused before it starts.
 class RefusedStream final
-    : public grpc::ServerBidiReactor<v1::BatchRequestChunk,
-                                     v1::BatchResponseChunk> {
+    : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
   explicit RefusedStream(const grpc::Status& status) { Finish(status); }
   void OnDone() override { delete this; }
@@ -515,14 +563,14 @@ v1::CalibrateResponse CalibrationServiceImpl::Handle(
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::Calibrate(
-    grpc::CallbackServerContext* /*context*/,
-    const v1::CalibrateRequest* request, v1::CalibrateResponse* response) {
+    grpc::CallbackServerContext* /*context*/, const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
   auto* reactor = new CalibrateReactor(this, request, response);
   reactor->Start();
   return reactor;
 }
 
-grpc::ServerBidiReactor<v1::BatchRequestChunk, v1::BatchResponseChunk>*
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>*
 CalibrationServiceImpl::CalibrateBatch(grpc::CallbackServerContext* context) {
   const int streams = active_streams_.fetch_add(1) + 1;
   if (streams > limits_.max_streams) {

@@ -33,8 +33,27 @@ struct ServiceLimits {
   DriftLimitValues drift_limit;
 };
 
+// Calibrate and CalibrateBatch are registered raw (bytes in, bytes out) so
+// that a message that does not even parse is answered INVALID_ARGUMENT with
+// a message: gRPC's typed callback handlers answer such a request
+// UNIMPLEMENTED with none, and end a stream at such a message as if the
+// client had closed it.
+namespace service_internal {
+using S = v1::CalibrationService;
+using CalibrationServiceBase = S::WithRawCallbackMethod_Calibrate<
+    S::WithRawCallbackMethod_CalibrateBatch<S::WithCallbackMethod_SaveTool<
+        S::WithCallbackMethod_GetTool<S::WithCallbackMethod_ListTools<
+            S::WithCallbackMethod_ToolHistory<S::WithCallbackMethod_DeleteTool<
+                S::WithCallbackMethod_SaveRobotModel<
+                    S::WithCallbackMethod_GetRobotModel<
+                        S::WithCallbackMethod_ListRobotModels<
+                            S::WithCallbackMethod_RobotModelHistory<
+                                S::WithCallbackMethod_DeleteRobotModel<
+                                    S::Service>>>>>>>>>>>>;
+}  // namespace service_internal
+
 class CalibrationServiceImpl final
-    : public v1::CalibrationService::CallbackService {
+    : public service_internal::CalibrationServiceBase {
  public:
   // solver runs the solves; library the tool- and model-library calls.
   // None is owned; all must outlive the service's last call.
@@ -42,10 +61,10 @@ class CalibrationServiceImpl final
                          RobotModelStore* models, const ServiceLimits& limits);
 
   grpc::ServerUnaryReactor* Calibrate(grpc::CallbackServerContext* context,
-                                      const v1::CalibrateRequest* request,
-                                      v1::CalibrateResponse* response) override;
-  grpc::ServerBidiReactor<v1::BatchRequestChunk, v1::BatchResponseChunk>*
-  CalibrateBatch(grpc::CallbackServerContext* context) override;
+                                      const grpc::ByteBuffer* request,
+                                      grpc::ByteBuffer* response) override;
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* CalibrateBatch(
+      grpc::CallbackServerContext* context) override;
 
   grpc::ServerUnaryReactor* SaveTool(grpc::CallbackServerContext* context,
                                      const v1::SaveToolRequest* request,

@@ -135,6 +135,35 @@ class PythonClientTest(unittest.TestCase):
                          grpc.StatusCode.INVALID_ARGUMENT)
         self.assertIn("poses", caught.exception.details())
 
+    def test_bytes_that_do_not_parse_are_invalid_argument(self):
+        raw = self.channel.unary_unary(
+            "/tcpcal.v1.CalibrationService/Calibrate",
+            request_serializer=lambda b: b, response_deserializer=lambda b: b)
+        with self.assertRaises(grpc.RpcError) as caught:
+            raw(b"\xff\xff\xff\xff\x0f\x12", timeout=30)
+        self.assertEqual(caught.exception.code(),
+                         grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("do not parse", caught.exception.details())
+
+    def test_a_stream_message_that_does_not_parse_ends_the_stream_clearly(self):
+        problem = read_problems(os.path.join(ARGS.datasets, "four_point.csv"))[0]
+        good = service_pb2.BatchRequestChunk(requests=[
+            service_pb2.CalibrateRequest(problem=problem)]).SerializeToString()
+        raw = self.channel.stream_stream(
+            "/tcpcal.v1.CalibrationService/CalibrateBatch",
+            request_serializer=lambda b: b, response_deserializer=lambda b: b)
+        answered = []
+        with self.assertRaises(grpc.RpcError) as caught:
+            for message in raw(iter([good, b"\xff\xff\xff\xff\x0f\x12"]),
+                               timeout=30):
+                answered += service_pb2.BatchResponseChunk.FromString(
+                    message).items
+        self.assertEqual(caught.exception.code(),
+                         grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("message 2 of the stream", caught.exception.details())
+        # The good part before it is answered.
+        self.assertEqual([item.index for item in answered], [0])
+
     def test_calibrate_batch_streams_every_result(self):
         problems = read_problems(os.path.join(ARGS.datasets, "fleet.csv"))
         chunks = [service_pb2.BatchRequestChunk(requests=[
