@@ -16,6 +16,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <vector>
@@ -278,6 +280,9 @@ int main(int argc, char** argv) {
       std::filesystem::temp_directory_path() / "tcpcal_rpc_benchmark_logs";
   std::filesystem::create_directories(logs);
   FLAGS_log_dir = logs.string();
+  // As tcpcal-server does: no stat(2) of the zone file per log line.
+  setenv("TZ", ":/etc/localtime", /*overwrite=*/0);
+  tzset();
   google::InitGoogleLogging(argv[0]);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <iostream>
 #include <string>
 
@@ -68,6 +70,10 @@ int main(int argc, char** argv) {
     }
   }
   gflags::SetVersionString("0.1.0");
+  // glibc re-reads the zone file's status on every localtime() while TZ is
+  // unset: a stat(2) per log line, i.e. per call. Name the zone once.
+  setenv("TZ", ":/etc/localtime", /*overwrite=*/0);
+  tzset();
   // Logs go to stderr unless --log_dir is given.
   FLAGS_logtostderr = true;
   gflags::ParseCommandLineFlags(&argc, &argv, true);

@@ -45,12 +45,15 @@ bool WorkPool::TryRunHere(const Task& task) {
     ++running_;
   }
   task();
+  bool queued = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
     --running_;
+    queued = !interactive_.empty() || !bulk_.empty();
   }
-  // A worker may have waited for the share this task held.
-  ready_.notify_one();
+  // A worker may have waited for the share this task held; wake one only
+  // then (a wake-up for nothing costs a futex call and a context switch).
+  if (queued) ready_.notify_one();
   return true;
 }
 
@@ -88,7 +91,7 @@ void WorkPool::Work() {
     lock.lock();
     --running_;
     // Another worker may have waited for this share (after a TryRunHere).
-    ready_.notify_one();
+    if (!interactive_.empty() || !bulk_.empty()) ready_.notify_one();
   }
 }
 
