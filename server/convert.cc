@@ -303,20 +303,21 @@ absl::Status ChainFromProto(const v1::RobotModel& model,
 }
 
 absl::Status FromProto(const v1::Problem& proto, Problem* problem,
-                       SolveOptions* options) {
+                       SolveOptions* options, const KinematicChain* model) {
   *problem = Problem();
   *options = SolveOptions();
   problem->method = ResolveMethod(proto);
   problem->poses.resize(proto.poses_size());
-  // The chain, converted once when the first pose given as joints needs it.
-  KinematicChain chain;
-  bool have_chain = false;
+  // The chain: the one given, or converted once when the first pose given
+  // as joints needs it.
+  KinematicChain converted;
+  const KinematicChain* chain = model;
   std::vector<double> q;
   for (int i = 0; i < proto.poses_size(); ++i) {
     const v1::Pose& in = proto.poses(i);
     const std::string field = absl::StrCat("poses[", i, "]");
     if (!in.joints().empty()) {
-      if (!have_chain) {
+      if (chain == nullptr) {
         if (!proto.has_robot_model()) {
           return proto.robot_model_name().empty()
                      ? FieldError("robot_model",
@@ -329,11 +330,12 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
                                                "robot_model (only the server "
                                                "keeps robot models by name)"));
         }
-        absl::Status status = ChainFromProto(proto.robot_model(), &chain);
+        absl::Status status = ChainFromProto(proto.robot_model(), &converted);
         if (!status.ok()) return status;
-        have_chain = true;
+        chain = &converted;
       }
-      absl::Status status = JointPose(in, field, chain, &q, &problem->poses[i]);
+      absl::Status status =
+          JointPose(in, field, *chain, &q, &problem->poses[i]);
       if (!status.ok()) return status;
     } else {
       if (!in.has_position()) {
@@ -486,10 +488,11 @@ v1::Result ToProto(const v1::Problem& proto, const SolveResult& solved) {
 }
 
 v1::Result SolveProblem(const v1::Problem& proto,
-                        const std::atomic<bool>* cancel) {
+                        const std::atomic<bool>* cancel,
+                        const KinematicChain* model) {
   Problem problem;
   SolveOptions options;
-  const absl::Status status = FromProto(proto, &problem, &options);
+  const absl::Status status = FromProto(proto, &problem, &options, model);
   if (!status.ok()) {
     return InvalidInputResult(proto, std::string(status.message()));
   }

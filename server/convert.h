@@ -23,10 +23,13 @@ namespace tcpcal {
 // robot_model (forward kinematics), after checking the joint count against
 // the model, that every value is finite and within the model's limits, e.g.
 // "poses[3].joints[2]: 200 deg (3.49066 rad) is outside the limits [-170, 170]
-// deg of joint 3 ('joint_3') (joints.csv:5)". A robot_model_name without a
-// robot_model is refused: names are resolved by the server before this.
+// deg of joint 3 ('joint_3') (joints.csv:5)". model, when given, is the
+// chain to use instead of the problem's robot_model (the server's library
+// converts a named model once, not per problem). A robot_model_name without
+// a robot_model or a model is refused: names are resolved by the server.
 absl::Status FromProto(const v1::Problem& proto, Problem* problem,
-                       SolveOptions* options);
+                       SolveOptions* options,
+                       const KinematicChain* model = nullptr);
 
 // The kinematic chain of a proto robot model (lengths mm, angles rad, as
 // the proto has them). INVALID_ARGUMENT naming the field, e.g.
@@ -38,9 +41,11 @@ absl::Status ChainFromProto(const v1::RobotModel& model, KinematicChain* chain);
 v1::Result ToProto(const v1::Problem& proto, const SolveResult& result);
 
 // Validate, convert, solve, convert back. Never throws; an invalid problem
-// gives an INVALID_INPUT result. cancel (optional) aborts the refinement.
+// gives an INVALID_INPUT result. cancel (optional) aborts the refinement;
+// model (optional) as for FromProto.
 v1::Result SolveProblem(const v1::Problem& proto,
-                        const std::atomic<bool>* cancel = nullptr);
+                        const std::atomic<bool>* cancel = nullptr,
+                        const KinematicChain* model = nullptr);
 
 }  // namespace tcpcal
 

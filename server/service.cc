@@ -469,14 +469,14 @@ CalibrationServiceImpl::CalibrationServiceImpl(WorkPool* solver,
 
 constexpr std::chrono::seconds kModelCacheTtl{1};
 
-absl::StatusOr<std::shared_ptr<const v1::RobotModel>>
+absl::StatusOr<std::shared_ptr<const KinematicChain>>
 CalibrationServiceImpl::LookUpModel(const std::string& name) {
   const auto now = std::chrono::steady_clock::now();
   {
     std::lock_guard<std::mutex> lock(model_cache_mu_);
     auto it = model_cache_.find(name);
     if (it != model_cache_.end() && now - it->second.fetched < kModelCacheTtl) {
-      return it->second.model;
+      return it->second.chain;
     }
   }
   absl::StatusOr<RobotModelEntry> entry = models_->GetModel(name);
@@ -484,15 +484,18 @@ CalibrationServiceImpl::LookUpModel(const std::string& name) {
     ForgetModel(name);
     return entry.status();
   }
-  auto model = std::make_shared<v1::RobotModel>();
-  if (!model->ParseFromString(entry->model)) {
+  v1::RobotModel model;
+  if (!model.ParseFromString(entry->model)) {
     return absl::DataLossError(absl::StrCat("robot model '", name,
                                             "' revision ", entry->revision,
                                             " does not parse"));
   }
+  auto chain = std::make_shared<KinematicChain>();
+  const absl::Status status = ChainFromProto(model, chain.get());
+  if (!status.ok()) return status;
   std::lock_guard<std::mutex> lock(model_cache_mu_);
-  model_cache_[name] = CachedModel{model, now};
-  return model;
+  model_cache_[name] = CachedModel{chain, now};
+  return chain;
 }
 
 void CalibrationServiceImpl::ForgetModel(const std::string& name) {
@@ -511,15 +514,13 @@ v1::Result CalibrationServiceImpl::Solve(const v1::Problem& problem,
   if (problem.robot_model_name().empty() || problem.has_robot_model()) {
     return SolveProblem(problem, cancel);
   }
-  absl::StatusOr<std::shared_ptr<const v1::RobotModel>> model =
+  absl::StatusOr<std::shared_ptr<const KinematicChain>> chain =
       LookUpModel(problem.robot_model_name());
-  if (!model.ok()) {
+  if (!chain.ok()) {
     return InvalidInputResult(
-        problem, absl::StrCat("robot_model_name: ", model.status().message()));
+        problem, absl::StrCat("robot_model_name: ", chain.status().message()));
   }
-  v1::Problem resolved = problem;
-  *resolved.mutable_robot_model() = **model;
-  return SolveProblem(resolved, cancel);
+  return SolveProblem(problem, cancel, chain->get());
 }
 
 v1::CalibrateResponse CalibrationServiceImpl::Handle(

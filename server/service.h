@@ -13,6 +13,7 @@
 
 #include "server/store.h"
 #include "server/work_pool.h"
+#include "solver/kinematics.h"
 #include "tcpcal/v1/service.grpc.pb.h"
 
 namespace tcpcal {
@@ -122,11 +123,12 @@ class CalibrationServiceImpl final
 
   WorkPool* const solver_;
   WorkPool* const library_;
-  // The library's current revision of a model, parsed; from a cache that a
+  // The library's current revision of a model, as a checked chain; from a
+  // cache that a
   // save or delete through this server updates at once and that is read
   // again from the store after kModelCacheTtl (another server sharing the
   // database is seen that late).
-  absl::StatusOr<std::shared_ptr<const v1::RobotModel>> LookUpModel(
+  absl::StatusOr<std::shared_ptr<const KinematicChain>> LookUpModel(
       const std::string& name);
   void ForgetModel(const std::string& name);
   // The solve of Handle, without the save.
@@ -137,7 +139,7 @@ class CalibrationServiceImpl final
   const ServiceLimits limits_;
 
   struct CachedModel {
-    std::shared_ptr<const v1::RobotModel> model;
+    std::shared_ptr<const KinematicChain> chain;
     std::chrono::steady_clock::time_point fetched;
   };
   std::mutex model_cache_mu_;
