@@ -96,7 +96,8 @@ output:
   --format NAME        text (default: a table) | json (the protobuf JSON of
                        the batch response, every field printed)
   --threads N          solver threads (default: all cores)
-  --quiet              no progress (nor save reports) on stderr
+  --quiet              no progress and no save reports on stderr (a drift
+                       over the limit is still reported)
 
 exit status: 0 every problem OK, 1 some problem not OK (underdetermined,
 invalid input, failed), 2 bad usage or a file refused as a whole, 3 the
