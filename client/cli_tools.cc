@@ -1,6 +1,7 @@
 #include "client/cli_tools.h"
 
 #include <cmath>
+#include <initializer_list>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -283,6 +284,33 @@ std::string ModelDetails(const v1::RobotModelRecord& r) {
   return out;
 }
 
+// A subcommand and the operands it takes (their names for the message).
+struct Verb {
+  const char* name;
+  size_t min_operands;
+  size_t max_operands;
+  const char* operands;
+};
+
+// True when positional[0] is one of verbs with an operand count it takes;
+// otherwise says what is wrong, then the usage, on err.
+bool CheckVerb(const char* command, const std::vector<std::string>& positional,
+               std::initializer_list<Verb> verbs, const char* usage,
+               std::ostream& err) {
+  const std::string verb = positional.empty() ? "" : positional[0];
+  const size_t operands = positional.empty() ? 0 : positional.size() - 1;
+  std::string problem = verb.empty()
+                            ? "no subcommand"
+                            : absl::StrCat("unknown subcommand '", verb, "'");
+  for (const Verb& v : verbs) {
+    if (verb != v.name) continue;
+    if (operands >= v.min_operands && operands <= v.max_operands) return true;
+    problem = absl::StrCat(verb, " takes ", v.operands);
+  }
+  err << "tcpcal " << command << ": " << problem << "\n\n" << usage;
+  return false;
+}
+
 }  // namespace
 
 int RunModels(const std::vector<std::string>& args, std::ostream& out,
@@ -299,24 +327,16 @@ int RunModels(const std::vector<std::string>& args, std::ostream& out,
     return kExitOk;
   }
   const std::vector<std::string>& p = flags.positional;
-  const std::string verb = p.empty() ? "" : p[0];
-  const size_t operands = p.empty() ? 0 : p.size() - 1;
-  const size_t wanted = verb == "list" ? 0 : verb == "save" ? 2 : 1;
-  const bool known = verb == "save" || verb == "list" || verb == "show" ||
-                     verb == "history" || verb == "delete";
-  if (!known || operands != wanted) {
-    err << "tcpcal models: "
-        << (!known ? (verb.empty()
-                          ? std::string("no subcommand")
-                          : absl::StrCat("unknown subcommand '", verb, "'"))
-                   : absl::StrCat(verb, " takes ",
-                                  verb == "list"   ? "no operand"
-                                  : verb == "save" ? "NAME FILE"
-                                                   : "NAME"))
-        << "\n\n"
-        << kModelsUsage;
+  if (!CheckVerb("models", p,
+                 {{"save", 2, 2, "NAME FILE"},
+                  {"list", 0, 0, "no operand"},
+                  {"show", 1, 1, "NAME"},
+                  {"history", 1, 1, "NAME"},
+                  {"delete", 1, 1, "NAME"}},
+                 kModelsUsage, err)) {
     return kExitRefused;
   }
+  const std::string& verb = p[0];
   if (verb != "save" &&
       (!flags.links.base_link.empty() || !flags.links.flange_link.empty())) {
     err << "tcpcal models: --base-link and --flange-link are for save\n";
@@ -382,23 +402,15 @@ int RunTools(const std::vector<std::string>& args, std::ostream& out,
     return kExitOk;
   }
   const std::vector<std::string>& p = flags.positional;
-  const std::string verb = p.empty() ? "" : p[0];
-  const size_t operands = p.empty() ? 0 : p.size() - 1;
-  const bool known =
-      verb == "list" || verb == "show" || verb == "history" || verb == "delete";
-  if (!known || (verb == "list" && operands > 1) ||
-      (verb != "list" && operands != 2)) {
-    err << "tcpcal tools: "
-        << (!known
-                ? (verb.empty()
-                       ? std::string("no subcommand")
-                       : absl::StrCat("unknown subcommand '", verb, "'"))
-                : absl::StrCat(verb, verb == "list" ? " takes at most a ROBOT"
-                                                    : " takes ROBOT TOOL"))
-        << "\n\n"
-        << kToolsUsage;
+  if (!CheckVerb("tools", p,
+                 {{"list", 0, 1, "at most a ROBOT"},
+                  {"show", 2, 2, "ROBOT TOOL"},
+                  {"history", 2, 2, "ROBOT TOOL"},
+                  {"delete", 2, 2, "ROBOT TOOL"}},
+                 kToolsUsage, err)) {
     return kExitRefused;
   }
+  const std::string& verb = p[0];
   if (verb != "delete" && !flags.note.empty()) {
     err << "tcpcal tools: --note is for delete\n";
     return kExitRefused;
@@ -411,7 +423,7 @@ int RunTools(const std::vector<std::string>& args, std::ostream& out,
   Client client = MakeClient(flags);
 
   if (verb == "list") {
-    const std::string robot = operands == 1 ? p[1] : "";
+    const std::string robot = p.size() == 2 ? p[1] : "";
     absl::StatusOr<std::vector<v1::ToolRecord>> tools = client.ListTools(robot);
     if (!tools.ok()) return Fail(tools.status(), err);
     if (flags.json) {

@@ -349,6 +349,19 @@ RobotModelEntry ModelEntry(Query& q) {
   return e;
 }
 
+// Appends one revision (a deletion when entry.deleted) inside the caller's
+// transaction.
+absl::Status InsertModel(Connection& c, const RobotModelEntry& entry) {
+  Query q(c, kInsertModel);
+  q.Bind(1, entry.name)
+      .Bind(2, entry.revision)
+      .Bind(3, entry.saved_at_us)
+      .BindBlob(4, entry.model)
+      .Bind(5, entry.note)
+      .Bind(6, int64_t{entry.deleted ? 1 : 0});
+  return q.Run();
+}
+
 absl::StatusOr<std::vector<RobotModelEntry>> ModelEntries(Query& q) {
   std::vector<RobotModelEntry> entries;
   while (true) {
@@ -642,16 +655,7 @@ absl::StatusOr<RobotModelEntry> SqliteStore::SaveModel(
   e.saved_at_us = NowMicros();
   e.model = model;
   e.note = note;
-  {
-    Query q(c, kInsertModel);
-    q.Bind(1, e.name)
-        .Bind(2, e.revision)
-        .Bind(3, e.saved_at_us)
-        .BindBlob(4, e.model)
-        .Bind(5, e.note)
-        .Bind(6, int64_t{0});
-    TCPCAL_RETURN_IF_ERROR(q.Run());
-  }
+  TCPCAL_RETURN_IF_ERROR(InsertModel(c, e));
   TCPCAL_RETURN_IF_ERROR(txn.Commit());
   return e;
 }
@@ -715,16 +719,7 @@ absl::StatusOr<RobotModelEntry> SqliteStore::DeleteModel(
   e.saved_at_us = NowMicros();
   e.note = note;
   e.deleted = true;
-  {
-    Query q(c, kInsertModel);
-    q.Bind(1, e.name)
-        .Bind(2, e.revision)
-        .Bind(3, e.saved_at_us)
-        .BindBlob(4, e.model)
-        .Bind(5, e.note)
-        .Bind(6, int64_t{1});
-    TCPCAL_RETURN_IF_ERROR(q.Run());
-  }
+  TCPCAL_RETURN_IF_ERROR(InsertModel(c, e));
   TCPCAL_RETURN_IF_ERROR(txn.Commit());
   return e;
 }
