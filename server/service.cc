@@ -78,85 +78,76 @@ std::string DriftText(const v1::Drift& drift) {
                          drift.exceeds_limit() ? " OVER LIMIT" : "");
 }
 
-// Problems up to this size (well under 0.1 ms to solve) may be solved on the
-// gRPC thread that received them when the solver pool is idle, counted
-// against the pool's bound.
-constexpr int kSolveHerePoses = 64;
-
-// Calibrate: admission, then the solve within the solver pool's bound.
-class CalibrateReactor final : public grpc::ServerUnaryReactor {
+// One Calibrate call: its parsed request, admission, the solve, the log
+// line and the serialized response. It finishes through a reactor given to
+// Finish: gRPC's default one when the call is solved on the thread that
+// received it (no reaction of ours left to run), or CalibrateReactor's.
+class CalibrateCall {
  public:
-  CalibrateReactor(CalibrationServiceImpl* service,
-                   const grpc::ByteBuffer* request, grpc::ByteBuffer* response)
+  CalibrateCall(CalibrationServiceImpl* service,
+                const grpc::ByteBuffer* request, grpc::ByteBuffer* response)
       : service_(service), out_(response) {
     grpc::ByteBuffer bytes = *request;  // shares the slices
     parsed_ = grpc::SerializationTraits<v1::CalibrateRequest>::Deserialize(
-                  &bytes, &request_storage_)
+                  &bytes, &request_)
                   .ok();
     if (!parsed_) request_bytes_ = request->Length();
   }
 
-  void Start() {
+  // Why the call cannot be solved at all, or OK.
+  grpc::Status Admit() const {
     if (!parsed_) {
-      Done(grpc::Status(
+      return grpc::Status(
           grpc::StatusCode::INVALID_ARGUMENT,
           absl::StrCat("request: ", request_bytes_,
                        " bytes that do not parse as a tcpcal.v1."
                        "CalibrateRequest (a client of another API version, "
-                       "or a corrupt message?)")));
-      return;
+                       "or a corrupt message?)"));
     }
-    const int poses = request_->problem().poses_size();
+    const int poses = request_.problem().poses_size();
     const int limit = service_->limits().max_poses_per_problem;
     if (poses > limit) {
-      Done(grpc::Status(
+      return grpc::Status(
           grpc::StatusCode::RESOURCE_EXHAUSTED,
           absl::StrCat("problem.poses: ", poses,
-                       " poses, over the server's limit of ", limit)));
-      return;
+                       " poses, over the server's limit of ", limit));
     }
-    // A small problem is solved right here when the solver pool is idle:
-    // the hand-off to a worker would cost more than the solve. Not one to
-    // save: a commit waits for the disk, which a gRPC thread must not.
-    if (poses <= kSolveHerePoses && !request_->save().save() &&
-        service_->solver()->TryRunHere([this] { Run(); })) {
-      return;
-    }
-    if (!service_->solver()->TrySubmit([this] { Run(); })) {
-      Done(grpc::Status(
-          grpc::StatusCode::RESOURCE_EXHAUSTED,
-          absl::StrCat("solver pool full (", service_->solver()->threads(),
-                       " running, ", service_->solver()->max_queued(),
-                       " queued); retry later")));
-    }
+    return grpc::Status::OK;
   }
 
-  void OnCancel() override { cancelled_.store(true); }
-  void OnDone() override { delete this; }
-
- private:
-  void Run() {
-    if (cancelled_.load()) {
-      Done(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled before solve"));
-      return;
-    }
-    *response_ = service_->Handle(*request_, &cancelled_);
-    const v1::Result& result = response_->result();
-    if (cancelled_.load()) {
-      Done(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled during solve"));
-    } else if (result.status() == v1::STATUS_INVALID_INPUT) {
-      Done(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, result.message()));
-    } else {
-      Done(grpc::Status::OK);
-    }
+  // A problem small enough to solve on a gRPC thread: well under 0.1 ms, and
+  // not one to save (a commit waits for the disk, which a gRPC thread must
+  // not).
+  bool Small() const {
+    return request_.problem().poses_size() <= kSolveHerePoses &&
+           !request_.save().save();
   }
 
-  void Done(const grpc::Status& status) {
-    const v1::Problem& problem = request_->problem();
-    std::string outcome = status.ok() ? StatusName(response_->result().status())
-                                      : Outcome(status);
-    if (status.ok() && response_->has_save()) {
-      const v1::SaveOutcome& save = response_->save();
+  // Solves (and saves, if asked) unless cancelled; the call's status.
+  grpc::Status Solve(const std::atomic<bool>* cancelled) {
+    if (cancelled->load()) {
+      return grpc::Status(grpc::StatusCode::CANCELLED,
+                          "cancelled before solve");
+    }
+    response_ = service_->Handle(request_, cancelled);
+    const v1::Result& result = response_.result();
+    if (cancelled->load()) {
+      return grpc::Status(grpc::StatusCode::CANCELLED,
+                          "cancelled during solve");
+    }
+    if (result.status() == v1::STATUS_INVALID_INPUT) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, result.message());
+    }
+    return grpc::Status::OK;
+  }
+
+  // Logs the outcome and finishes the call through reactor.
+  void Finish(const grpc::Status& status, grpc::ServerUnaryReactor* reactor) {
+    const v1::Problem& problem = request_.problem();
+    std::string outcome =
+        status.ok() ? StatusName(response_.result().status()) : Outcome(status);
+    if (status.ok() && response_.has_save()) {
+      const v1::SaveOutcome& save = response_.save();
       absl::StrAppend(
           &outcome,
           save.saved()
@@ -169,23 +160,50 @@ class CalibrateReactor final : public grpc::ServerUnaryReactor {
                                  problem.poses_size(), outcome,
                                  MillisecondsSince(start_));
     if (!status.ok()) {
-      Finish(status);
+      reactor->Finish(status);
       return;
     }
     bool own_buffer = false;
-    Finish(grpc::SerializationTraits<v1::CalibrateResponse>::Serialize(
-        *response_, out_, &own_buffer));
+    reactor->Finish(grpc::SerializationTraits<v1::CalibrateResponse>::Serialize(
+        response_, out_, &own_buffer));
   }
 
+ private:
+  // Problems up to this size may be solved on the gRPC thread that received
+  // them when the solver pool is idle, counted against the pool's bound.
+  static constexpr int kSolveHerePoses = 64;
+
   CalibrationServiceImpl* const service_;
-  v1::CalibrateRequest request_storage_;
-  v1::CalibrateResponse response_storage_;
-  const v1::CalibrateRequest* const request_ = &request_storage_;
-  v1::CalibrateResponse* const response_ = &response_storage_;
   grpc::ByteBuffer* const out_;
+  const Clock::time_point start_ = Clock::now();
+  v1::CalibrateRequest request_;
+  v1::CalibrateResponse response_;
   bool parsed_ = false;
   size_t request_bytes_ = 0;
-  const Clock::time_point start_ = Clock::now();
+};
+
+// A Calibrate call solved on the solver pool: the reactor owns the call
+// until gRPC is done with it, and a cancellation (or the deadline) reaches
+// the solve through cancelled_.
+class CalibrateReactor final : public grpc::ServerUnaryReactor {
+ public:
+  explicit CalibrateReactor(std::unique_ptr<CalibrateCall> call)
+      : call_(std::move(call)) {}
+
+  // Queues the solve; false when the pool is full.
+  bool Submit(WorkPool* pool) {
+    return pool->TrySubmit(
+        [this] { call_->Finish(call_->Solve(&cancelled_), this); });
+  }
+
+  // Finishes a call that was not queued.
+  void Refuse(const grpc::Status& status) { call_->Finish(status, this); }
+
+  void OnCancel() override { cancelled_.store(true); }
+  void OnDone() override { delete this; }
+
+ private:
+  const std::unique_ptr<CalibrateCall> call_;
   std::atomic<bool> cancelled_{false};
 };
 
@@ -564,10 +582,36 @@ v1::CalibrateResponse CalibrationServiceImpl::Handle(
 }
 
 grpc::ServerUnaryReactor* CalibrationServiceImpl::Calibrate(
-    grpc::CallbackServerContext* /*context*/, const grpc::ByteBuffer* request,
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
     grpc::ByteBuffer* response) {
-  auto* reactor = new CalibrateReactor(this, request, response);
-  reactor->Start();
+  auto call = std::make_unique<CalibrateCall>(this, request, response);
+  if (grpc::Status refused = call->Admit(); !refused.ok()) {
+    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    call->Finish(refused, reactor);
+    return reactor;
+  }
+  // A small problem is solved right here when the solver pool is idle: the
+  // hand-off to a worker would cost more than the solve. gRPC's default
+  // reactor then ends the call on this thread, where a reactor of our own
+  // would have its OnDone run on gRPC's executor: a thread hop per call.
+  if (call->Small()) {
+    grpc::ServerUnaryReactor* reactor = nullptr;
+    if (solver_->TryRunHere([&] {
+          const std::atomic<bool> not_cancelled{false};
+          reactor = context->DefaultReactor();
+          call->Finish(call->Solve(&not_cancelled), reactor);
+        })) {
+      return reactor;
+    }
+  }
+  auto* reactor = new CalibrateReactor(std::move(call));
+  if (!reactor->Submit(solver_)) {
+    // Not queued: the reactor finishes here and gRPC deletes it (OnDone).
+    reactor->Refuse(grpc::Status(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        absl::StrCat("solver pool full (", solver_->threads(), " running, ",
+                     solver_->max_queued(), " queued); retry later")));
+  }
   return reactor;
 }
 
