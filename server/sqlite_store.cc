@@ -2,11 +2,13 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
 #include <system_error>
+#include <thread>
 #include <unordered_map>
 #include <utility>
 
@@ -417,6 +419,34 @@ absl::Status ValidateRecord(const v1::ToolRecord& r) {
 
 // Applies the missing migrations in one transaction. Run on the writer
 // connection before anything else uses the database.
+// Puts the database in WAL mode (a setting kept in the file). The switch
+// takes an exclusive lock, and when several connections open the same fresh
+// file at once SQLite refuses it with SQLITE_BUSY without waiting (the busy
+// handler is skipped to avoid a deadlock), so it is retried here, with a
+// growing pause, until the busy timeout.
+absl::Status UseWal(Connection& c, int busy_timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(busy_timeout_ms);
+  std::chrono::milliseconds pause(1);
+  while (true) {
+    Query q(c, "PRAGMA journal_mode = WAL");
+    absl::StatusOr<bool> row = q.Step();
+    if (row.ok()) {
+      const std::string mode = *row ? q.Text(0) : "";
+      if (mode == "wal") return absl::OkStatus();
+      return absl::FailedPreconditionError(
+          absl::StrCat("database ", Quoted(c.path()),
+                       ": cannot use WAL journal mode (got '", mode, "')"));
+    }
+    if (!absl::IsUnavailable(row.status()) ||
+        std::chrono::steady_clock::now() + pause > deadline) {
+      return row.status();
+    }
+    std::this_thread::sleep_for(pause);
+    pause = std::min(2 * pause, std::chrono::milliseconds(50));
+  }
+}
+
 absl::Status Migrate(Connection& c) {
   TCPCAL_RETURN_IF_ERROR(c.Exec("BEGIN IMMEDIATE"));
   auto fail = [&c](absl::Status status) {
@@ -762,17 +792,7 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> OpenSqliteStore(
                        options.busy_timeout_ms);
   if (!writer.ok()) return writer.status();
   Connection& w = **writer;
-  {
-    Query q(w, "PRAGMA journal_mode = WAL");
-    absl::StatusOr<bool> row = q.Step();
-    if (!row.ok()) return row.status();
-    const std::string mode = *row ? q.Text(0) : "";
-    if (mode != "wal") {
-      return absl::FailedPreconditionError(
-          absl::StrCat("database ", Quoted(path),
-                       ": cannot use WAL journal mode (got '", mode, "')"));
-    }
-  }
+  TCPCAL_RETURN_IF_ERROR(UseWal(w, options.busy_timeout_ms));
   TCPCAL_RETURN_IF_ERROR(w.Exec("PRAGMA synchronous = FULL"));
   TCPCAL_RETURN_IF_ERROR(Migrate(w));
 
