@@ -485,24 +485,39 @@ bool BuildModel(const Problem& problem, const SolveOptions& options,
   return true;
 }
 
+// Per-row tip-miss distances into *norms, reusing its storage.
+void ResidualNorms(const Model& model, const Eigen::Vector3d& tcp,
+                   const std::vector<Eigen::Vector3d>& pins,
+                   std::vector<double>* norms) {
+  norms->resize(model.rows.size());
+  for (size_t i = 0; i < model.rows.size(); ++i) {
+    (*norms)[i] = internal::RowResidual(model, i, tcp, pins).norm();
+  }
+}
+
 std::vector<double> ResidualNorms(const Model& model,
                                   const Eigen::Vector3d& tcp,
                                   const std::vector<Eigen::Vector3d>& pins) {
-  std::vector<double> norms(model.rows.size());
-  for (size_t i = 0; i < model.rows.size(); ++i) {
-    norms[i] = internal::RowResidual(model, i, tcp, pins).norm();
-  }
+  std::vector<double> norms;
+  ResidualNorms(model, tcp, pins, &norms);
   return norms;
 }
 
-std::vector<double> PairNorms(const Model& model, const Eigen::Vector3d& tcp) {
-  std::vector<double> norms(model.pairs.size());
+// Per-pair distances of the pairwise form into *norms.
+void PairNorms(const Model& model, const Eigen::Vector3d& tcp,
+               std::vector<double>* norms) {
+  norms->resize(model.pairs.size());
   for (size_t k = 0; k < model.pairs.size(); ++k) {
     const ModelRow& a = model.rows[model.pairs[k].i];
     const ModelRow& b = model.rows[model.pairs[k].j];
-    norms[k] =
+    (*norms)[k] =
         ((b.rotation - a.rotation) * tcp + b.position - a.position).norm();
   }
+}
+
+std::vector<double> PairNorms(const Model& model, const Eigen::Vector3d& tcp) {
+  std::vector<double> norms;
+  PairNorms(model, tcp, &norms);
   return norms;
 }
 
@@ -719,23 +734,31 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
                  : std::max(LossScaleSigmas(options.loss) * sigma_hat,
                             kMinLossScaleMm);
     };
+    // The rounds' storage, reused: a small problem's IRLS would otherwise
+    // spend as much on allocation as on arithmetic.
+    std::vector<double> w;
+    ReducedSystem system;
     auto irls = [&](auto weight_of, bool update_sigma) {
       for (int round = 0; round < kMaxIrlsIterations; ++round) {
         const double scale =
             pairwise ? loss_scale() * pair_ratio : loss_scale();
-        std::vector<double> w = pairwise ? PairNorms(model, tcp) : norms;
+        if (pairwise) {
+          PairNorms(model, tcp, &w);
+        } else {
+          w = norms;
+        }
         for (size_t k = 0; k < w.size(); ++k) {
           w[k] = (pairwise ? pair_excluded(k) : excluded[k])
                      ? 0.0
                      : weight_of(w[k], scale);
         }
-        const ReducedSystem system = BuildReducedSystem(model, w);
+        BuildReducedSystem(model, w, &system);
         const Eigen::Vector3d next = internal::SolveTcp(
             model, system, sigma_for_prior, options.rank_tolerance);
         const double step = (next - tcp).norm();
         tcp = next;
-        pins = internal::PinsAt(model, system, tcp, {});
-        norms = ResidualNorms(model, tcp, pins);
+        internal::PinsAt(model, system, tcp, {}, &pins);
+        ResidualNorms(model, tcp, pins, &norms);
         if (update_sigma && !sigma_given) {
           sigma_hat = RobustSigma(norms, unknowns);
         }

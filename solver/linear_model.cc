@@ -32,7 +32,20 @@ Eigen::Matrix3d TotalInformation(const Model& model,
 ReducedSystem BuildReducedSystem(const Model& model,
                                  const std::vector<double>& weights) {
   ReducedSystem system;
+  BuildReducedSystem(model, weights, &system);
+  return system;
+}
+
+void BuildReducedSystem(const Model& model, const std::vector<double>& weights,
+                        ReducedSystem* out) {
+  ReducedSystem& system = *out;
+  system.information.setZero();
+  system.rhs.setZero();
   if (!model.pairs.empty()) {
+    system.pin_weight.clear();
+    system.pin_rotation_sum.clear();
+    system.pin_offset_sum.clear();
+    system.pin_reference_rotation_sum.clear();
     for (size_t k = 0; k < model.pairs.size(); ++k) {
       const ModelRow& a = model.rows[model.pairs[k].i];
       const ModelRow& b = model.rows[model.pairs[k].j];
@@ -41,7 +54,7 @@ ReducedSystem BuildReducedSystem(const Model& model,
       system.information.noalias() += w * d.transpose() * d;
       system.rhs.noalias() -= w * d.transpose() * (b.position - a.position);
     }
-    return system;
+    return;
   }
   const int pins = model.pin_count;
   system.pin_weight.assign(pins, 0.0);
@@ -84,7 +97,6 @@ ReducedSystem BuildReducedSystem(const Model& model,
   // Symmetrise against rounding.
   system.information =
       0.5 * (system.information + system.information.transpose()).eval();
-  return system;
 }
 
 Eigen::Vector3d SolveTcp(const Model& model, const ReducedSystem& system,
@@ -112,7 +124,16 @@ std::vector<Eigen::Vector3d> PinsAt(const Model& model,
                                     const ReducedSystem& system,
                                     const Eigen::Vector3d& tcp,
                                     const std::vector<double>& pose_weights) {
-  std::vector<Eigen::Vector3d> pins(model.pin_count, Eigen::Vector3d::Zero());
+  std::vector<Eigen::Vector3d> pins;
+  PinsAt(model, system, tcp, pose_weights, &pins);
+  return pins;
+}
+
+void PinsAt(const Model& model, const ReducedSystem& system,
+            const Eigen::Vector3d& tcp, const std::vector<double>& pose_weights,
+            std::vector<Eigen::Vector3d>* out) {
+  std::vector<Eigen::Vector3d>& pins = *out;
+  pins.assign(model.pin_count, Eigen::Vector3d::Zero());
   if (model.pairs.empty()) {
     for (int g = 0; g < model.pin_count; ++g) {
       const double w = system.pin_weight[g];
@@ -121,7 +142,7 @@ std::vector<Eigen::Vector3d> PinsAt(const Model& model,
             (system.pin_rotation_sum[g] * tcp + system.pin_offset_sum[g]) / w;
       }
     }
-    return pins;
+    return;
   }
   std::vector<double> total(model.pin_count, 0.0);
   for (size_t i = 0; i < model.rows.size(); ++i) {
@@ -133,7 +154,6 @@ std::vector<Eigen::Vector3d> PinsAt(const Model& model,
   for (int g = 0; g < model.pin_count; ++g) {
     if (total[g] > 0.0) pins[g] /= total[g];
   }
-  return pins;
 }
 
 Eigen::Vector3d RowResidual(const Model& model, int row_index,

@@ -71,6 +71,10 @@ struct ReducedSystem {
 // Weights are per row (pivot) or per pair (pairwise); empty means all 1.
 ReducedSystem BuildReducedSystem(const Model& model,
                                  const std::vector<double>& weights);
+// The same into *system, reusing its storage: for loops that rebuild the
+// system every round (IRLS) without allocating.
+void BuildReducedSystem(const Model& model, const std::vector<double>& weights,
+                        ReducedSystem* system);
 
 // Solves (information + sigma^2 prior_information) t = rhs + sigma^2 prior
 // term. Directions the data leave undetermined (eigenvalues below
@@ -85,6 +89,10 @@ std::vector<Eigen::Vector3d> PinsAt(const Model& model,
                                     const ReducedSystem& system,
                                     const Eigen::Vector3d& tcp,
                                     const std::vector<double>& pose_weights);
+// The same into *pins, reusing its storage.
+void PinsAt(const Model& model, const ReducedSystem& system,
+            const Eigen::Vector3d& tcp, const std::vector<double>& pose_weights,
+            std::vector<Eigen::Vector3d>* pins);
 
 // Per-row tip miss e_i, mm, world frame.
 Eigen::Vector3d RowResidual(const Model& model, int row,
