@@ -15,6 +15,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "glog/logging.h"
+#include "google/protobuf/arena.h"
 #include "server/convert.h"
 
 namespace tcpcal {
@@ -173,10 +174,24 @@ class CalibrateCall {
   // them when the solver pool is idle, counted against the pool's bound.
   static constexpr int kSolveHerePoses = 64;
 
+  static google::protobuf::ArenaOptions InlineBlock(char* block, size_t size) {
+    google::protobuf::ArenaOptions options;
+    options.initial_block = block;
+    options.initial_block_size = size;
+    return options;
+  }
+
   CalibrationServiceImpl* const service_;
   grpc::ByteBuffer* const out_;
   const Clock::time_point start_ = Clock::now();
-  v1::CalibrateRequest request_;
+  // The request is parsed onto an arena whose first block is part of the
+  // call (an 8-pose request takes about 2 KiB): no allocation per field and
+  // nothing to free field by field.
+  alignas(8) char arena_block_[4096];
+  google::protobuf::Arena arena_{
+      InlineBlock(arena_block_, sizeof arena_block_)};
+  v1::CalibrateRequest& request_ =
+      *google::protobuf::Arena::CreateMessage<v1::CalibrateRequest>(&arena_);
   v1::CalibrateResponse response_;
   bool parsed_ = false;
   size_t request_bytes_ = 0;
@@ -234,8 +249,12 @@ class BatchReactor final
       return;
     }
     ++messages_;
+    // The message lives on its own arena until its last slice is solved:
+    // parsing allocates from a few blocks and nothing is freed message by
+    // message.
+    auto chunk = std::make_shared<ArenaChunk>();
     if (!grpc::SerializationTraits<v1::BatchRequestChunk>::Deserialize(
-             &in_bytes_, &in_)
+             &in_bytes_, chunk->message)
              .ok()) {
       Act(Update([&] {
         error_ = grpc::Status(
@@ -248,7 +267,8 @@ class BatchReactor final
       }));
       return;
     }
-    const int count = in_.requests_size();
+    const v1::BatchRequestChunk& in = *chunk->message;
+    const int count = in.requests_size();
     const int max_chunk = service_->limits().max_problems_per_chunk;
     if (count > max_chunk) {
       Act(Update([&] {
@@ -260,11 +280,9 @@ class BatchReactor final
       }));
       return;
     }
-    auto chunk = std::make_shared<v1::BatchRequestChunk>();
-    chunk->Swap(&in_);
     std::vector<std::pair<int, int>> slices;
     for (int begin = 0, poses = 0, i = 0; i < count; ++i) {
-      poses += chunk->requests(i).problem().poses_size();
+      poses += in.requests(i).problem().poses_size();
       if (i + 1 == count || i + 1 - begin == kSlice || poses >= kSlicePoses) {
         slices.emplace_back(begin, i + 1);
         begin = i + 1;
@@ -282,7 +300,7 @@ class BatchReactor final
     for (const auto& [begin, end] : slices) {
       const bool queued =
           service_->solver()->SubmitBulk([this, chunk, first, begin, end] {
-            Solve(*chunk, first, begin, end);
+            Solve(*chunk->message, first, begin, end);
           });
       if (!queued) {
         Act(Update([&] {
@@ -331,6 +349,13 @@ class BatchReactor final
   }
 
  private:
+  // A read message on its arena.
+  struct ArenaChunk {
+    google::protobuf::Arena arena;
+    v1::BatchRequestChunk* const message =
+        google::protobuf::Arena::CreateMessage<v1::BatchRequestChunk>(&arena);
+  };
+
   // What to do once the lock is released: gRPC calls are never made while
   // holding mu_.
   struct Actions {
@@ -415,7 +440,6 @@ class BatchReactor final
 
   std::mutex mu_;
   grpc::ByteBuffer in_bytes_;       // the read in progress
-  v1::BatchRequestChunk in_;        // the last read, parsed
   v1::BatchResponseChunk out_;      // the write in progress
   grpc::ByteBuffer out_bytes_;      // out_, serialized
   int messages_ = 0;                // read so far
