@@ -51,7 +51,6 @@ target_link_libraries(tcpcal_store_benchmark PRIVATE tcpcal::store Threads::Thre
 add_library(tcpcal_bench_core STATIC
   bench/accuracy.cc
   bench/estimators.cc
-  bench/flags.cc
   bench/generate.cc
   bench/json.cc
   bench/load.cc
@@ -65,6 +64,7 @@ target_link_libraries(tcpcal_bench_core PUBLIC
   tcpcal::solver
   tcpcal::engine
   tcpcal::client
+  tcpcal::flags
   tcpcal::rpc_client
   tcpcal::testing
 )

@@ -1,3 +1,11 @@
+# The command-line flag parser of tcpcal and tcpcal-bench (plain C++).
+add_library(tcpcal_flags
+  flags.cc
+)
+add_library(tcpcal::flags ALIAS tcpcal_flags)
+target_include_directories(tcpcal_flags PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tcpcal_flags PRIVATE absl::strings)
+
 # Reading approach logs into proto problems (no gRPC).
 add_library(tcpcal_client
   approach_log.cc

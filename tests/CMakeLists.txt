@@ -37,6 +37,7 @@ tcpcal_add_test(engine_test SOURCES engine_test.cc LIBS tcpcal::engine)
 tcpcal_add_test(datasets_test SOURCES datasets_test.cc
   LIBS tcpcal::client tcpcal::engine)
 tcpcal_add_test(output_test SOURCES output_test.cc LIBS tcpcal::cli)
+tcpcal_add_test(flags_test SOURCES flags_test.cc LIBS tcpcal::flags)
 tcpcal_add_test(cli_test SOURCES cli_test.cc LIBS tcpcal::proto tcpcal::testing)
 add_dependencies(cli_test tcpcal)
 

@@ -18,10 +18,10 @@
 #include <sstream>
 
 #include "benchmarks/bench/estimators.h"
-#include "benchmarks/bench/flags.h"
 #include "benchmarks/bench/report.h"
 #include "benchmarks/bench/subcommands.h"
 #include "client/approach_log.h"
+#include "client/flags.h"
 #include "client/robot_model_file.h"
 #include "server/convert.h"
 
@@ -144,6 +144,13 @@ bool ReadTruth(
   return true;
 }
 
+// X,Y,Z (mm), as --reference_tcp and --published give a TCP. (tcpcal::
+// because NumberList above reads a truth file's list.)
+bool ParseXyz(const std::string& text, std::vector<double>* xyz) {
+  std::string why;
+  return ParseNumberList(text, tcpcal::NumberList(Range(), 3, 3), xyz, &why);
+}
+
 bool ParsePublished(const std::string& text,
                     std::map<std::string, Eigen::Vector3d>* out,
                     std::string* error) {
@@ -153,8 +160,7 @@ bool ParsePublished(const std::string& text,
     if (entry.empty()) continue;
     const size_t colon = entry.find(':');
     std::vector<double> v;
-    if (colon == std::string::npos ||
-        !ParseDoubleList(entry.substr(colon + 1), &v) || v.size() != 3) {
+    if (colon == std::string::npos || !ParseXyz(entry.substr(colon + 1), &v)) {
       *error = "--published: expected STEM:X,Y,Z[;STEM:X,Y,Z...], got '" +
                entry + "'";
       return false;
@@ -538,7 +544,7 @@ int RunAccuracy(const std::vector<std::string>& args) {
   std::optional<Eigen::Vector3d> reference;
   if (!reference_tcp.empty()) {
     std::vector<double> v;
-    if (!ParseDoubleList(reference_tcp, &v) || v.size() != 3) {
+    if (!ParseXyz(reference_tcp, &v)) {
       std::cerr << "tcpcal-bench accuracy: --reference_tcp: expected X,Y,Z\n";
       return 2;
     }

@@ -15,7 +15,6 @@
 #include <vector>
 
 #include "benchmarks/bench/estimators.h"
-#include "benchmarks/bench/flags.h"
 #include "benchmarks/bench/json.h"
 #include "benchmarks/bench/load.h"
 #include "benchmarks/bench/svg_plot.h"
@@ -96,51 +95,6 @@ TEST(Svg, DocumentIsEscapedAndSkipsUndrawablePoints) {
   }
   EXPECT_EQ(polylines, 2u);
   EXPECT_EQ(XmlEscape("x'y"), "x&apos;y");
-}
-
-TEST(Flags, ParsesValuesBoolsListsAndPositionals) {
-  std::string out = "d";
-  bool flag = true;
-  int n = 1;
-  double x = 0;
-  std::vector<double> list = {1};
-  FlagSet flags("u", "d");
-  flags.AddString("out", &out, "");
-  flags.AddBool("flag", &flag, "");
-  flags.AddInt("n", &n, 1, 10, "");
-  flags.AddDouble("x", &x, -1, 1, "");
-  flags.AddDoubleList("list", &list, 0, 5, "");
-  std::vector<std::string> positional;
-  std::string error;
-  ASSERT_TRUE(flags.Parse({"a", "--out", "o", "--noflag", "--n=3", "--x",
-                           "-0.5", "--list=1,2.5", "--", "--b"},
-                          &positional, &error))
-      << error;
-  EXPECT_EQ(out, "o");
-  EXPECT_FALSE(flag);
-  EXPECT_EQ(n, 3);
-  EXPECT_EQ(x, -0.5);
-  EXPECT_EQ(list, (std::vector<double>{1, 2.5}));
-  EXPECT_EQ(positional, (std::vector<std::string>{"a", "--b"}));
-  EXPECT_NE(flags.Help().find("--list=VALUE"), std::string::npos);
-}
-
-TEST(Flags, RejectsBadInput) {
-  int n = 1;
-  std::vector<double> list = {1};
-  FlagSet flags("u", "d");
-  flags.AddInt("n", &n, 1, 10, "");
-  flags.AddDoubleList("list", &list, 0, 5, "");
-  std::vector<std::string> positional;
-  std::string error;
-  EXPECT_FALSE(flags.Parse({"--n=11"}, &positional, &error));
-  EXPECT_FALSE(flags.Parse({"--n=2x"}, &positional, &error));
-  EXPECT_FALSE(flags.Parse({"--n"}, &positional, &error));
-  EXPECT_FALSE(flags.Parse({"--list=1,,2"}, &positional, &error));
-  EXPECT_FALSE(flags.Parse({"--list=1,9"}, &positional, &error));
-  EXPECT_FALSE(flags.Parse({"--list=nan"}, &positional, &error));
-  EXPECT_FALSE(flags.Parse({"--other=1"}, &positional, &error));
-  EXPECT_EQ(n, 1);
 }
 
 // The bench's closed form is an independent implementation of the

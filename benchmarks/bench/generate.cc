@@ -7,9 +7,9 @@
 #include <iostream>
 #include <random>
 
-#include "benchmarks/bench/flags.h"
 #include "benchmarks/bench/report.h"
 #include "benchmarks/bench/subcommands.h"
+#include "client/flags.h"
 #include "tests/support/synthetic.h"
 
 namespace tcpcal::bench {
@@ -45,22 +45,22 @@ int RunGenerate(const std::vector<std::string>& args) {
                "tool poses per approach group");
   flags.AddInt("groups", &spec.groups, 1, 1000,
                "approach groups (repetitions), each on its own pin");
-  flags.AddDouble("sigma", &spec.sigma_mm, 0.0, 100.0,
+  flags.AddDouble("sigma", &spec.sigma_mm, {0.0, 100.0},
                   "touch error per axis, mm");
   flags.AddString("geometry", &geometry,
                   "tilted | spin_only | two_approaches | identical (the "
                   "last three are underdetermined by design)");
-  flags.AddDouble("tilt_min", &spec.tilt_min_deg, 0.0, 90.0,
+  flags.AddDouble("tilt_min", &spec.tilt_min_deg, {0.0, 90.0},
                   "smallest tilt of the tool axis from straight down, deg");
-  flags.AddDouble("tilt_max", &spec.tilt_max_deg, 0.0, 90.0,
+  flags.AddDouble("tilt_max", &spec.tilt_max_deg, {0.0, 90.0},
                   "largest tilt, deg");
-  flags.AddDouble("spin_range", &spec.spin_range_deg, 0.0, 360.0,
+  flags.AddDouble("spin_range", &spec.spin_range_deg, {0.0, 360.0},
                   "range of the spin about the tool axis, deg");
-  flags.AddDouble("outlier_fraction", &spec.outlier_fraction, 0.0, 0.9,
+  flags.AddDouble("outlier_fraction", &spec.outlier_fraction, {0.0, 0.9},
                   "fraction of tool poses that are gross mis-touches");
-  flags.AddDouble("outlier_min", &spec.outlier_min_mm, 0.0, 1000.0,
+  flags.AddDouble("outlier_min", &spec.outlier_min_mm, {0.0, 1000.0},
                   "smallest mis-touch, mm");
-  flags.AddDouble("outlier_max", &spec.outlier_max_mm, 0.0, 1000.0,
+  flags.AddDouble("outlier_max", &spec.outlier_max_mm, {0.0, 1000.0},
                   "largest mis-touch, mm");
   flags.AddInt("reference_poses", &spec.reference_poses_per_group, 0, 1000,
                "reference-tool poses per group (non-zero: base-tool "
@@ -93,7 +93,8 @@ int RunGenerate(const std::vector<std::string>& args) {
     return 2;
   }
   std::vector<double> ref;
-  if (!ParseDoubleList(reference_tcp, &ref) || ref.size() != 3) {
+  std::string why;
+  if (!ParseNumberList(reference_tcp, NumberList(Range(), 3, 3), &ref, &why)) {
     std::cerr << "tcpcal-bench generate: --reference_tcp: expected X,Y,Z\n";
     return 2;
   }

@@ -29,10 +29,10 @@
 #include <thread>
 
 #include "absl/status/status.h"
-#include "benchmarks/bench/flags.h"
 #include "benchmarks/bench/report.h"
 #include "benchmarks/bench/subcommands.h"
 #include "client/client.h"
+#include "client/flags.h"
 #include "tests/support/synthetic.h"
 
 extern char** environ;
@@ -808,11 +808,11 @@ int RunLoad(const std::vector<std::string>& args) {
                "memory (0: unknown)");
   flags.AddString("modes", &modes_text,
                   "comma-separated: unary, stream, fleet (run in that order)");
-  flags.AddDoubleList("clients", &clients_list, 1, 256,
+  flags.AddDoubleList("clients", &clients_list, Range{1, 256},
                       "unary concurrencies: clients at once");
-  flags.AddDoubleList("streams", &streams_list, 1, 64,
+  flags.AddDoubleList("streams", &streams_list, Range{1, 64},
                       "stream concurrencies: streams at once");
-  flags.AddDouble("duration", &duration, 0.1, 600,
+  flags.AddDouble("duration", &duration, {0.1, 600},
                   "seconds per unary/stream case and service (0: unset)");
   flags.AddInt("requests", &requests, 1, 10000000,
                "requests per unary/stream case and service, shared by its "

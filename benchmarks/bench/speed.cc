@@ -10,9 +10,9 @@
 #include <thread>
 
 #include "benchmarks/bench/estimators.h"
-#include "benchmarks/bench/flags.h"
 #include "benchmarks/bench/report.h"
 #include "benchmarks/bench/subcommands.h"
+#include "client/flags.h"
 #include "tests/support/synthetic.h"
 
 namespace tcpcal::bench {
@@ -83,11 +83,11 @@ int RunSpeed(const std::vector<std::string>& args) {
       "average is recorded). Writes speed.json, speed.md, speed_time.svg and\n"
       "speed_ratio.svg into --out.");
   flags.AddString("out", &out, "output directory (created if missing)");
-  flags.AddDoubleList("poses", &pose_counts, 4, 1000000, "pose counts");
-  flags.AddDouble("min_time", &min_time, 0.0, 60.0,
+  flags.AddDoubleList("poses", &pose_counts, Range{4, 1000000}, "pose counts");
+  flags.AddDouble("min_time", &min_time, {0.0, 60.0},
                   "minimum measuring time per case, s");
   flags.AddInt("max_reps", &max_reps, 5, 10000000, "maximum runs per case");
-  flags.AddDouble("sigma", &sigma, 0.0, 10.0, "touch noise, mm per axis");
+  flags.AddDouble("sigma", &sigma, {0.0, 10.0}, "touch noise, mm per axis");
   flags.AddInt("seed", &seed, 0, 2147483647, "random seed");
   std::vector<std::string> positional;
   std::string error;

@@ -23,9 +23,9 @@
 #include <sstream>
 
 #include "benchmarks/bench/estimators.h"
-#include "benchmarks/bench/flags.h"
 #include "benchmarks/bench/report.h"
 #include "benchmarks/bench/subcommands.h"
+#include "client/flags.h"
 #include "tests/support/synthetic.h"
 
 namespace tcpcal::bench {
@@ -128,18 +128,20 @@ int RunSweep(const std::vector<std::string>& args) {
   flags.AddInt("seed", &seed, 0, 2147483647, "random seed");
   flags.AddInt("base_poses", &base_poses, 3, 100000,
                "poses of the base problem");
-  flags.AddDouble("base_sigma", &base_sigma, 1e-6, 100.0,
+  flags.AddDouble("base_sigma", &base_sigma, {1e-6, 100.0},
                   "touch noise of the base problem, mm");
   flags.AddInt("outlier_poses", &outlier_poses, 3, 100000,
                "poses in the outlier sweeps");
-  flags.AddDoubleList("noise_values", &noise, 1e-6, 100.0, "noise sweep, mm");
-  flags.AddDoubleList("pose_values", &poses, 3, 100000, "pose-count sweep");
-  flags.AddDoubleList("tilt_values", &tilt, 1, 90, "tilt sweep, deg");
-  flags.AddDoubleList("outlier_values", &outliers, 0, 0.9,
+  flags.AddDoubleList("noise_values", &noise, Range{1e-6, 100.0},
+                      "noise sweep, mm");
+  flags.AddDoubleList("pose_values", &poses, Range{3, 100000},
+                      "pose-count sweep");
+  flags.AddDoubleList("tilt_values", &tilt, Range{1, 90}, "tilt sweep, deg");
+  flags.AddDoubleList("outlier_values", &outliers, Range{0, 0.9},
                       "outlier-fraction sweep");
-  flags.AddDoubleList("outlier_size_values", &outlier_size, 0.01, 10000,
+  flags.AddDoubleList("outlier_size_values", &outlier_size, Range{0.01, 10000},
                       "outlier-size sweep, mm");
-  flags.AddDoubleList("repetition_values", &repetitions, 1, 1000,
+  flags.AddDoubleList("repetition_values", &repetitions, Range{1, 1000},
                       "repetitions sweep (groups)");
   std::vector<std::string> positional;
   std::string error;
