@@ -40,6 +40,7 @@ target_include_directories(tcpcal_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_cli
   PUBLIC tcpcal::client tcpcal::rpc_client tcpcal::engine absl::strings
          absl::str_format absl::time
+  PRIVATE tcpcal::flags
 )
 
 add_executable(tcpcal tcpcal_main.cc)

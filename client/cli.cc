@@ -9,10 +9,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "absl/strings/str_split.h"
 #include "client/approach_log.h"
 #include "client/cli_tools.h"
 #include "client/client.h"
+#include "client/flags.h"
 #include "client/output.h"
 #include "client/robot_model_file.h"
 #include "server/batch.h"
@@ -127,182 +127,90 @@ struct SolveFlags {
   double timeout_s = 0.0;
 };
 
-bool ParseNumbers(const std::string& flag, const std::string& text,
-                  size_t min_count, size_t max_count,
-                  std::vector<double>* numbers, std::string* error) {
-  numbers->clear();
-  for (absl::string_view part : absl::StrSplit(text, ',')) {
-    double value;
-    if (!absl::SimpleAtod(part, &value) || !std::isfinite(value)) {
-      *error = absl::StrCat(flag, ": '", part, "' is not a finite number");
+// --pin, --reference-tcp, --cad-tcp: X,Y,Z (mm), and with_sigma also
+// X,Y,Z,SIGMA (SIGMA >= 0, mm per axis).
+FlagSet::Setter PointSetter(bool with_sigma,
+                            std::optional<std::vector<double>>* point) {
+  const NumberList list(Range(), 3, with_sigma ? 4 : 3,
+                        with_sigma ? "X,Y,Z or X,Y,Z,SIGMA" : "X,Y,Z");
+  return [list, point](const std::string& text, std::string* why) {
+    std::vector<double> numbers;
+    if (!ParseNumberList(text, list, &numbers, why)) return false;
+    if (numbers.size() == 4 && numbers[3] < 0.0) {
+      *why = "SIGMA must be >= 0";
       return false;
     }
-    numbers->push_back(value);
-  }
-  if (numbers->size() < min_count || numbers->size() > max_count) {
-    *error =
-        absl::StrCat(flag, ": expected ",
-                     min_count == max_count ? "X,Y,Z" : "X,Y,Z or X,Y,Z,SIGMA",
-                     ", got '", text, "'");
-    return false;
-  }
-  if (numbers->size() == 4 && (*numbers)[3] < 0.0) {
-    *error = absl::StrCat(flag, ": SIGMA must be >= 0");
-    return false;
-  }
-  return true;
-}
-
-bool ParseNonNegative(const std::string& flag, const std::string& text,
-                      double* value, std::string* error) {
-  if (!absl::SimpleAtod(text, value) || !std::isfinite(*value) ||
-      *value < 0.0) {
-    *error = absl::StrCat(flag, ": '", text, "' is not a number >= 0");
-    return false;
-  }
-  return true;
+    *point = std::move(numbers);
+    return true;
+  };
 }
 
 // Returns false with *error on bad usage; *help when --help was asked.
 bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
                      bool* help, std::string* error) {
   *help = false;
-  for (size_t i = 0; i < args.size(); ++i) {
-    std::string arg = args[i];
-    if (arg == "--help" || arg == "-h") {
-      *help = true;
-      return true;
-    }
-    if (arg.rfind("--", 0) != 0 || arg == "--") {
-      if (arg == "--") {
-        for (++i; i < args.size(); ++i) flags->files.push_back(args[i]);
-        break;
-      }
-      flags->files.push_back(arg);
-      continue;
-    }
-    std::string value;
-    bool has_value = false;
-    const size_t eq = arg.find('=');
-    if (eq != std::string::npos) {
-      value = arg.substr(eq + 1);
-      arg = arg.substr(0, eq);
-      has_value = true;
-    }
-    auto take_value = [&]() -> bool {
-      if (has_value) return true;
-      if (i + 1 >= args.size()) {
-        *error = absl::StrCat(arg, " needs a value");
-        return false;
-      }
-      value = args[++i];
-      return true;
-    };
-    if (arg == "--quiet") {
-      flags->quiet = true;
-      continue;
-    }
-    if (arg == "--save") {
-      flags->save = true;
-      continue;
-    }
-    if (!take_value()) return false;
-    std::vector<double> numbers;
-    double number = 0.0;
-    if (arg == "--reference-tcp") {
-      if (!ParseNumbers(arg, value, 3, 4, &numbers, error)) return false;
-      flags->reference_tcp = numbers;
-    } else if (arg == "--pin") {
-      if (!ParseNumbers(arg, value, 3, 3, &numbers, error)) return false;
-      flags->pin = numbers;
-    } else if (arg == "--cad-tcp") {
-      if (!ParseNumbers(arg, value, 3, 4, &numbers, error)) return false;
-      flags->cad_tcp = numbers;
-    } else if (arg == "--robot") {
-      flags->robot = value;
-    } else if (arg == "--tool") {
-      flags->tool = value;
-    } else if (arg == "--robot-model") {
-      flags->robot_model = value;
-    } else if (arg == "--robot-model-name") {
-      flags->robot_model_name = value;
-    } else if (arg == "--base-link") {
-      flags->robot_model_links.base_link = value;
-    } else if (arg == "--flange-link") {
-      flags->robot_model_links.flange_link = value;
-    } else if (arg == "--loss") {
-      static const std::pair<const char*, v1::Loss> kLosses[] = {
-          {"none", v1::LOSS_NONE},       {"huber", v1::LOSS_HUBER},
-          {"cauchy", v1::LOSS_CAUCHY},   {"soft_l1", v1::LOSS_SOFT_L1},
-          {"soft-l1", v1::LOSS_SOFT_L1}, {"tukey", v1::LOSS_TUKEY}};
-      bool found = false;
-      for (const auto& [name, loss] : kLosses) {
-        if (value == name) {
-          flags->options.set_loss(loss);
-          found = true;
+  v1::SolveOptions& options = flags->options;
+  v1::Loss loss = options.loss();
+  double loss_scale_mm = options.loss_scale_mm();
+  double sigma_mm = options.sigma_mm();
+  double outlier_threshold_sigma = options.outlier_threshold_sigma();
+  v1::Formulation formulation = options.formulation();
+  // The flags' help is kSolveUsage.
+  FlagSet set;
+  set.Add("reference-tcp", PointSetter(true, &flags->reference_tcp), "");
+  set.Add("pin", PointSetter(false, &flags->pin), "");
+  set.Add("cad-tcp", PointSetter(true, &flags->cad_tcp), "");
+  set.AddString("robot", &flags->robot, "");
+  set.AddString("tool", &flags->tool, "");
+  set.AddString("robot-model", &flags->robot_model, "");
+  set.AddString("robot-model-name", &flags->robot_model_name, "");
+  set.AddString("base-link", &flags->robot_model_links.base_link, "");
+  set.AddString("flange-link", &flags->robot_model_links.flange_link, "");
+  set.AddChoice("loss", &loss,
+                {{"none", v1::LOSS_NONE},
+                 {"huber", v1::LOSS_HUBER},
+                 {"cauchy", v1::LOSS_CAUCHY},
+                 {"soft_l1", v1::LOSS_SOFT_L1, {"soft-l1"}},
+                 {"tukey", v1::LOSS_TUKEY}},
+                "");
+  set.AddDouble("loss-scale", &loss_scale_mm, Range::AtLeast(0), "");
+  set.AddDouble("sigma", &sigma_mm, Range::AtLeast(0), "");
+  set.AddDouble("outlier-threshold", &outlier_threshold_sigma, Range::Above(0),
+                "");
+  set.AddChoice("formulation", &formulation,
+                {{"pivot", v1::FORMULATION_PIVOT},
+                 {"pairwise", v1::FORMULATION_PAIRWISE}},
+                "");
+  set.AddChoice("format", &flags->json, {{"text", false}, {"json", true}}, "");
+  set.AddString("server", &flags->server, "");
+  set.AddSwitch("save", &flags->save, "");
+  set.AddDouble("max-rms", &flags->max_rms, Range::AtLeast(0), "");
+  set.AddDouble("max-residual", &flags->max_residual, Range::AtLeast(0), "");
+  set.AddString("note", &flags->note, "");
+  set.AddDouble("timeout", &flags->timeout_s, Range::Above(0), "");
+  set.Add(
+      "threads",
+      [flags](const std::string& text, std::string* why) {
+        int threads = 0;
+        if (!absl::SimpleAtoi(text, &threads) || threads < 0) {
+          *why = absl::StrCat("'", text, "' is not a count");
+          return false;
         }
-      }
-      if (!found) {
-        *error = absl::StrCat("--loss: '", value,
-                              "' is not one of none, huber, cauchy, soft_l1, "
-                              "tukey");
-        return false;
-      }
-    } else if (arg == "--loss-scale") {
-      if (!ParseNonNegative(arg, value, &number, error)) return false;
-      flags->options.set_loss_scale_mm(number);
-    } else if (arg == "--sigma") {
-      if (!ParseNonNegative(arg, value, &number, error)) return false;
-      flags->options.set_sigma_mm(number);
-    } else if (arg == "--outlier-threshold") {
-      if (!ParseNonNegative(arg, value, &number, error) || number == 0.0) {
-        *error = absl::StrCat(arg, ": '", value, "' is not a number > 0");
-        return false;
-      }
-      flags->options.set_outlier_threshold_sigma(number);
-    } else if (arg == "--formulation") {
-      if (value == "pivot") {
-        flags->options.set_formulation(v1::FORMULATION_PIVOT);
-      } else if (value == "pairwise") {
-        flags->options.set_formulation(v1::FORMULATION_PAIRWISE);
-      } else {
-        *error = absl::StrCat("--formulation: '", value,
-                              "' is not one of pivot, pairwise");
-        return false;
-      }
-    } else if (arg == "--format") {
-      if (value != "text" && value != "json") {
-        *error =
-            absl::StrCat("--format: '", value, "' is not one of text, json");
-        return false;
-      }
-      flags->json = value == "json";
-    } else if (arg == "--server") {
-      flags->server = value;
-    } else if (arg == "--max-rms") {
-      if (!ParseNonNegative(arg, value, &flags->max_rms, error)) return false;
-    } else if (arg == "--max-residual") {
-      if (!ParseNonNegative(arg, value, &flags->max_residual, error)) {
-        return false;
-      }
-    } else if (arg == "--note") {
-      flags->note = value;
-    } else if (arg == "--timeout") {
-      if (!ParseNonNegative(arg, value, &flags->timeout_s, error) ||
-          flags->timeout_s == 0.0) {
-        *error = absl::StrCat(arg, ": '", value, "' is not a number > 0");
-        return false;
-      }
-    } else if (arg == "--threads") {
-      if (!absl::SimpleAtoi(value, &flags->threads) || flags->threads < 0) {
-        *error = absl::StrCat("--threads: '", value, "' is not a count");
-        return false;
-      }
-    } else {
-      *error = absl::StrCat("unknown option ", arg);
-      return false;
-    }
+        flags->threads = threads;
+        return true;
+      },
+      "");
+  set.AddSwitch("quiet", &flags->quiet, "");
+  if (!set.Parse(args, &flags->files, error)) return false;
+  if (set.help_requested()) {
+    *help = true;
+    return true;
   }
+  options.set_loss(loss);
+  options.set_loss_scale_mm(loss_scale_mm);
+  options.set_sigma_mm(sigma_mm);
+  options.set_outlier_threshold_sigma(outlier_threshold_sigma);
+  options.set_formulation(formulation);
   if (flags->files.empty() && !flags->cad_tcp) {
     *error = "no FILE given";
     return false;

@@ -3,12 +3,12 @@
 #include <cmath>
 #include <initializer_list>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
 #include "client/cli.h"
 #include "client/client.h"
+#include "client/flags.h"
 #include "client/output.h"
 #include "client/robot_model_file.h"
 
@@ -164,53 +164,16 @@ std::string Details(const v1::ToolRecord& r) {
 
 bool Parse(const std::vector<std::string>& args, ToolsFlags* flags, bool* help,
            std::string* error) {
-  for (size_t i = 0; i < args.size(); ++i) {
-    std::string arg = args[i];
-    if (arg == "--help" || arg == "-h") {
-      *help = true;
-      return true;
-    }
-    if (arg.rfind("--", 0) != 0) {
-      flags->positional.push_back(arg);
-      continue;
-    }
-    std::string value;
-    const size_t eq = arg.find('=');
-    if (eq != std::string::npos) {
-      value = arg.substr(eq + 1);
-      arg = arg.substr(0, eq);
-    } else if (i + 1 < args.size()) {
-      value = args[++i];
-    } else {
-      *error = absl::StrCat(arg, " needs a value");
-      return false;
-    }
-    if (arg == "--server") {
-      flags->server = value;
-    } else if (arg == "--format") {
-      if (value != "text" && value != "json") {
-        *error =
-            absl::StrCat("--format: '", value, "' is not one of text, json");
-        return false;
-      }
-      flags->json = value == "json";
-    } else if (arg == "--note") {
-      flags->note = value;
-    } else if (arg == "--base-link") {
-      flags->links.base_link = value;
-    } else if (arg == "--flange-link") {
-      flags->links.flange_link = value;
-    } else if (arg == "--timeout") {
-      if (!absl::SimpleAtod(value, &flags->timeout_s) ||
-          !(flags->timeout_s > 0.0) || !std::isfinite(flags->timeout_s)) {
-        *error = absl::StrCat("--timeout: '", value, "' is not a number > 0");
-        return false;
-      }
-    } else {
-      *error = absl::StrCat("unknown option ", arg);
-      return false;
-    }
-  }
+  // The flags' help is kToolsUsage and kModelsUsage.
+  FlagSet set;
+  set.AddString("server", &flags->server, "");
+  set.AddChoice("format", &flags->json, {{"text", false}, {"json", true}}, "");
+  set.AddString("note", &flags->note, "");
+  set.AddString("base-link", &flags->links.base_link, "");
+  set.AddString("flange-link", &flags->links.flange_link, "");
+  set.AddDouble("timeout", &flags->timeout_s, Range::Above(0), "");
+  if (!set.Parse(args, &flags->positional, error)) return false;
+  *help = set.help_requested();
   return true;
 }
 
