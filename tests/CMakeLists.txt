@@ -18,6 +18,9 @@ function(tcpcal_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# The test support library's process and folder helpers.
+tcpcal_add_test(support_test SOURCES support_test.cc LIBS tcpcal::testing)
+
 # Solver (no proto).
 tcpcal_add_test(rotation_test SOURCES rotation_test.cc LIBS tcpcal::solver)
 tcpcal_add_test(calibration_test SOURCES calibration_test.cc
