@@ -33,9 +33,9 @@ tcpcal_add_test(kinematics_test SOURCES kinematics_test.cc
 
 # Ingest, engine edge and CLI.
 tcpcal_add_test(approach_log_test SOURCES approach_log_test.cc
-  LIBS tcpcal::client)
+  LIBS tcpcal::client tcpcal::testing)
 tcpcal_add_test(robot_model_file_test SOURCES robot_model_file_test.cc
-  LIBS tcpcal::client tcpcal::engine)
+  LIBS tcpcal::client tcpcal::engine tcpcal::testing)
 tcpcal_add_test(engine_test SOURCES engine_test.cc LIBS tcpcal::engine)
 tcpcal_add_test(datasets_test SOURCES datasets_test.cc
   LIBS tcpcal::client tcpcal::engine)
@@ -47,7 +47,7 @@ add_dependencies(cli_test tcpcal)
 # The tool library and robot-model store (real SQLite files in a temp dir).
 tcpcal_add_test(drift_test SOURCES drift_test.cc LIBS tcpcal::store)
 tcpcal_add_test(store_test SOURCES store_test.cc
-  LIBS tcpcal::store SQLite::SQLite3 Threads::Threads)
+  LIBS tcpcal::store tcpcal::testing SQLite::SQLite3 Threads::Threads)
 
 # Client-side stubs of the standard gRPC protocols the tests speak.
 add_subdirectory(proto)
@@ -57,7 +57,7 @@ tcpcal_add_test(work_pool_test SOURCES work_pool_test.cc LIBS tcpcal::service)
 
 # The gRPC service in process: a real server on 127.0.0.1, real SQLite.
 tcpcal_add_test(server_test SOURCES server_test.cc
-  LIBS tcpcal::service tcpcal::rpc_client tcpcal_test_health)
+  LIBS tcpcal::service tcpcal::rpc_client tcpcal::testing tcpcal_test_health)
 
 # tcpcal-server as a process (signals, restarts) and the CLI against it.
 tcpcal_add_test(server_process_test SOURCES server_process_test.cc

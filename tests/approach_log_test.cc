@@ -18,6 +18,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "gtest/gtest.h"
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal {
 namespace {
@@ -761,7 +762,9 @@ TEST(ReadApproachLogTest, MessagesUseThePathAsGiven) {
 // ReadApproachLog reads through a buffer of 64 KB: files of several buffers,
 // with each line ending, must read exactly as the same text parsed at once.
 std::string WriteTempFile(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + "/" + name;
+  static const testing::ScopedTempDir scratch("tcpcal-approach-log-test");
+  EXPECT_TRUE(scratch.ok()) << scratch.error();
+  const std::string path = (scratch.path() / name).string();
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << text;
   out.close();

@@ -5,7 +5,6 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -17,13 +16,13 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <system_error>
 
 #include "absl/strings/str_cat.h"
 #include "client/approach_log.h"
 #include "client/robot_model_file.h"
 #include "server/convert.h"
 #include "tests/support/command.h"
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal {
 namespace {
@@ -39,23 +38,11 @@ bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
-// A scratch folder for this test binary's files, removed at exit.
-fs::path Scratch() {
-  struct Folder {
-    fs::path path = fs::temp_directory_path() /
-                    ("tcpcal_joint_log_test_" + std::to_string(::getpid()));
-    Folder() { fs::create_directories(path); }
-    ~Folder() {
-      std::error_code ignored;
-      fs::remove_all(path, ignored);
-    }
-  };
-  static Folder folder;
-  return folder.path;
-}
-
+// A file in this test binary's scratch folder, removed at exit.
 fs::path WriteFile(const std::string& name, const std::string& text) {
-  const fs::path path = Scratch() / name;
+  static const testing::ScopedTempDir scratch("tcpcal-joint-log-test");
+  EXPECT_TRUE(scratch.ok()) << scratch.error();
+  const fs::path path = scratch.path() / name;
   std::ofstream(path) << text;
   return path;
 }

@@ -12,6 +12,7 @@
 
 #include "server/convert.h"
 #include "solver/kinematics.h"
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal {
 namespace {
@@ -336,14 +337,15 @@ TEST(RobotModelFile, NeitherUrdfNorJsonIsRefused) {
   EXPECT_EQ(UrdfRefusal(""),
             "arm.urdf: not a robot model (expected a URDF document "
             "'<robot ...>' or a DH table in JSON '{...}')");
-  const fs::path binary = fs::temp_directory_path() / "tcpcal_model_nul.urdf";
+  const testing::ScopedTempDir tmp("tcpcal-robot-model-file-test");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const fs::path binary = tmp.path() / "nul.urdf";
   {
     std::ofstream out(binary, std::ios::binary);
     out << "<robot" << '\0' << ">";
   }
   const absl::StatusOr<v1::RobotModel> model =
       ReadRobotModelFile(binary.string());
-  fs::remove(binary);
   ASSERT_FALSE(model.ok());
   EXPECT_EQ(std::string(model.status().message()),
             binary.string() + ": not a text file (NUL byte)");

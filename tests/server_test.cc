@@ -5,7 +5,6 @@
 #include <google/protobuf/util/message_differencer.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -23,6 +22,7 @@
 #include "client/robot_model_file.h"
 #include "server/convert.h"
 #include "standard/health.grpc.pb.h"
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal {
 namespace {
@@ -31,17 +31,6 @@ namespace fs = std::filesystem;
 using google::protobuf::util::MessageDifferencer;
 
 const fs::path kDatasets = fs::path(TCPCAL_SHARED_DIR) / "datasets";
-
-fs::path TempDir(const std::string& name) {
-  static std::atomic<int> counter{0};
-  const fs::path dir =
-      fs::temp_directory_path() /
-      ("tcpcal_server_test_" + std::to_string(::getpid()) + "_" +
-       std::to_string(counter.fetch_add(1)) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 std::vector<fs::path> TopLevelDatasets() {
   std::vector<fs::path> files;
@@ -87,20 +76,18 @@ v1::CalibrateRequest Heavy(int copies) {
   return request;
 }
 
-class ServerTest : public testing::Test {
+class ServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ =
-        TempDir(testing::UnitTest::GetInstance()->current_test_info()->name());
+    ASSERT_TRUE(dir_.ok()) << dir_.error();
     config_.listen = "127.0.0.1:0";
-    config_.db_path = (dir_ / "var" / "tools.db").string();
+    config_.db_path = (dir_.path() / "var" / "tools.db").string();
     config_.threads = 2;
   }
   void TearDown() override {
     client_.reset();
     if (server_) server_->Shutdown(std::chrono::milliseconds(2000));
     server_.reset();
-    fs::remove_all(dir_);
   }
 
   void Start() {
@@ -156,7 +143,10 @@ class ServerTest : public testing::Test {
     return responses;
   }
 
-  fs::path dir_;
+  testing::ScopedTempDir dir_{
+      "tcpcal-server-test-" +
+      std::string(
+          ::testing::UnitTest::GetInstance()->current_test_info()->name())};
   ServerConfig config_;
   std::unique_ptr<Server> server_;
   std::unique_ptr<Client> client_;
@@ -657,7 +647,9 @@ TEST_F(ServerTest, RobotModelLibraryKeepsHistoryAndRefusesBadModels) {
 }
 
 TEST(ServerStart, AnUnopenableDatabaseIsAClearError) {
-  const fs::path dir = TempDir("unopenable");
+  const testing::ScopedTempDir tmp("tcpcal-server-test-unopenable");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const fs::path& dir = tmp.path();
   const fs::path file = dir / "file";
   { std::ofstream(file) << "x"; }
   ServerConfig config;
@@ -667,11 +659,12 @@ TEST(ServerStart, AnUnopenableDatabaseIsAClearError) {
   EXPECT_FALSE(server.ok());
   EXPECT_NE(server.status().message().find(config.db_path), std::string::npos)
       << server.status();
-  fs::remove_all(dir);
 }
 
 TEST(ServerStart, RetriesReachAServerThatComesUpLate) {
-  const fs::path dir = TempDir("late");
+  const testing::ScopedTempDir tmp("tcpcal-server-test-late");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const fs::path& dir = tmp.path();
   ServerConfig config;
   config.listen = "127.0.0.1:0";
   config.db_path = (dir / "tools.db").string();
@@ -719,7 +712,6 @@ TEST(ServerStart, RetriesReachAServerThatComesUpLate) {
   EXPECT_TRUE(stream.ok()) << stream;
   EXPECT_EQ(answered, 2);
   server.reset();
-  fs::remove_all(dir);
 }
 
 TEST(ServerStart, AnUnreachableServerIsAStatusNotACrash) {

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "server/sqlite_store.h"
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal {
 namespace {
@@ -61,19 +62,20 @@ class RawDb {
   sqlite3* db_ = nullptr;
 };
 
-class StoreTest : public testing::Test {
+// The current test's name, e.g. "StoreTest.SaveThenGet".
+std::string TestName() {
+  const ::testing::TestInfo* info =
+      ::testing::UnitTest::GetInstance()->current_test_info();
+  return std::string(info->test_suite_name()) + "." + info->name();
+}
+
+class StoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const testing::TestInfo* info =
-        testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::path(testing::TempDir()) /
-           ("tcpcal_store_" + std::string(info->test_suite_name()) + "_" +
-            info->name() + "_" + std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ASSERT_TRUE(tmp_.ok()) << tmp_.error();
+    dir_ = tmp_.path();
     path_ = (dir_ / "tools.db").string();
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   std::unique_ptr<SqliteStore> Open() { return Open(path_); }
   static std::unique_ptr<SqliteStore> Open(const std::string& path) {
@@ -82,6 +84,7 @@ class StoreTest : public testing::Test {
     return store.ok() ? *std::move(store) : nullptr;
   }
 
+  const testing::ScopedTempDir tmp_{"tcpcal-store-test-" + TestName()};
   fs::path dir_;
   std::string path_;
 };

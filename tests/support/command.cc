@@ -1,12 +1,12 @@
 #include "tests/support/command.h"
 
 #include <sys/wait.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal {
 namespace testing {
@@ -21,20 +21,20 @@ std::string ReadFile(const fs::path& path) {
 }
 
 CommandRun RunCommand(const std::string& program, const std::string& args) {
-  static std::atomic<int> counter{0};
-  const fs::path dir = fs::temp_directory_path() /
-                       ("tcpcal_command_" + std::to_string(::getpid()) + "_" +
-                        std::to_string(counter.fetch_add(1)));
-  fs::create_directories(dir);
+  CommandRun run;
+  const ScopedTempDir tmp("tcpcal-command");
+  if (!tmp.ok()) {
+    run.err = tmp.error();
+    return run;
+  }
+  const fs::path& dir = tmp.path();
   const std::string command = "'" + program + "' " + args + " >'" +
                               (dir / "out").string() + "' 2>'" +
                               (dir / "err").string() + "' </dev/null";
   const int status = std::system(command.c_str());
-  CommandRun run;
   run.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   run.out = ReadFile(dir / "out");
   run.err = ReadFile(dir / "err");
-  fs::remove_all(dir);
   return run;
 }
 
