@@ -1,14 +1,13 @@
 // tcpcal-server as a process: real signals, a real SQLite file, and the
 // tcpcal CLI talking to it, all on 127.0.0.1 with an ephemeral port.
-#include <fcntl.h>
+#include "tests/support/server_process.h"
+
 #include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
-#include <poll.h>
 #include <signal.h>
 #include <sqlite3.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -18,7 +17,6 @@
 #include <map>
 #include <mutex>
 #include <set>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <tuple>
@@ -27,6 +25,7 @@
 #include "client/client.h"
 #include "standard/health.grpc.pb.h"
 #include "tests/support/command.h"
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal {
 namespace {
@@ -36,94 +35,17 @@ using Health = grpc::health::v1::HealthCheckResponse;
 
 const fs::path kDatasets = fs::path(TCPCAL_SHARED_DIR) / "datasets";
 
-fs::path TempDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() /
-      ("tcpcal_process_test_" + std::to_string(::getpid()) + "_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using testing::ServerProcess;
 
-// tcpcal-server started with --listen 127.0.0.1:0; the bound address is read
-// from its one line on stdout. Its log goes to a file for failure reports.
-class ServerProcess {
+// A test's folder (tcpcal-server-process-test-NAME-XXXXXX): kept when the
+// test has failed, for its server.log and tools.db.
+class TestDir : public testing::ScopedTempDir {
  public:
-  ServerProcess(const fs::path& dir, const std::vector<std::string>& flags)
-      : log_(dir / "server.log") {
-    int out[2];
-    if (pipe(out) != 0) return;
-    pid_ = fork();
-    if (pid_ == 0) {
-      dup2(out[1], STDOUT_FILENO);
-      const int log = open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(log, STDERR_FILENO);
-      close(out[0]);
-      std::vector<std::string> args = {TCPCAL_SERVER, "--listen=127.0.0.1:0",
-                                       "--db=" + (dir / "tools.db").string()};
-      args.insert(args.end(), flags.begin(), flags.end());
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    close(out[1]);
-    // "tcpcal-server listening on 127.0.0.1:PORT\n", within 30 s.
-    std::string line;
-    pollfd fd = {out[0], POLLIN, 0};
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (line.find('\n') == std::string::npos &&
-           std::chrono::steady_clock::now() < deadline) {
-      if (poll(&fd, 1, 100) <= 0) continue;
-      char buffer[256];
-      const ssize_t n = read(out[0], buffer, sizeof buffer);
-      if (n <= 0) break;
-      line.append(buffer, n);
-    }
-    close(out[0]);
-    const std::string prefix = "listening on ";
-    const size_t at = line.find(prefix);
-    if (at != std::string::npos) {
-      address_ = line.substr(at + prefix.size());
-      address_.erase(address_.find_last_not_of("\r\n") + 1);
-    }
+  explicit TestDir(const std::string& name)
+      : ScopedTempDir("tcpcal-server-process-test-" + name) {}
+  ~TestDir() {
+    if (::testing::Test::HasFailure()) Keep();
   }
-
-  ~ServerProcess() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-
-  const std::string& address() const { return address_; }
-  std::string log() const { return testing::ReadFile(log_); }
-
-  void Signal(int signal) { kill(pid_, signal); }
-
-  // The exit code, or -1 when it does not exit within the timeout, 128+N
-  // when killed by signal N.
-  int Wait(std::chrono::seconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      int status = 0;
-      const pid_t done = waitpid(pid_, &status, WNOHANG);
-      if (done == pid_) {
-        exited_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return -1;
-  }
-
- private:
-  fs::path log_;
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  std::string address_;
 };
 
 Client MakeClient(const std::string& address) {
@@ -157,9 +79,12 @@ std::string IntegrityCheck(const fs::path& db) {
 }
 
 TEST(ServerProcess, SigtermDuringABatchKeepsEveryAcknowledgedSave) {
-  const fs::path dir = TempDir("sigterm");
-  ServerProcess server(dir, {"--threads=2", "--shutdown_grace_ms=3000"});
-  ASSERT_FALSE(server.address().empty()) << server.log();
+  TestDir tmp("sigterm");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const fs::path& dir = tmp.path();
+  ServerProcess server(TCPCAL_SERVER, dir,
+                       {"--threads=2", "--shutdown_grace_ms=3000"});
+  ASSERT_TRUE(server.started()) << server.error();
 
   // A long stream of saves (about 5 ms each, synchronous=FULL): SIGTERM
   // lands in the middle of it.
@@ -210,8 +135,8 @@ TEST(ServerProcess, SigtermDuringABatchKeepsEveryAcknowledgedSave) {
 
   EXPECT_EQ(IntegrityCheck(dir / "tools.db"), "ok");
   // Every acknowledged save is there after a restart.
-  ServerProcess again(dir, {});
-  ASSERT_FALSE(again.address().empty()) << again.log();
+  ServerProcess again(TCPCAL_SERVER, dir);
+  ASSERT_TRUE(again.started()) << again.error();
   Client client = MakeClient(again.address());
   std::map<std::pair<std::string, std::string>, std::set<int64_t>> stored;
   for (const auto& [robot, tool, revision] : acknowledged) {
@@ -227,13 +152,14 @@ TEST(ServerProcess, SigtermDuringABatchKeepsEveryAcknowledgedSave) {
   }
   again.Signal(SIGINT);
   EXPECT_EQ(again.Wait(std::chrono::seconds(30)), 0) << again.log();
-  fs::remove_all(dir);
 }
 
 TEST(ServerProcess, HealthTurnsNotServingOnShutdown) {
-  const fs::path dir = TempDir("health");
-  ServerProcess server(dir, {"--shutdown_grace_ms=500"});
-  ASSERT_FALSE(server.address().empty()) << server.log();
+  TestDir tmp("health");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const fs::path& dir = tmp.path();
+  ServerProcess server(TCPCAL_SERVER, dir, {"--shutdown_grace_ms=500"});
+  ASSERT_TRUE(server.started()) << server.error();
   auto stub = grpc::health::v1::Health::NewStub(grpc::CreateChannel(
       server.address(), grpc::InsecureChannelCredentials()));
   grpc::ClientContext context;
@@ -249,26 +175,33 @@ TEST(ServerProcess, HealthTurnsNotServingOnShutdown) {
   ASSERT_FALSE(seen.empty()) << server.log();
   EXPECT_EQ(seen.front(), Health::NOT_SERVING);
   EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 0) << server.log();
-  fs::remove_all(dir);
 }
 
 TEST(ServerProcess, BadFlagsAndAnUnusableDatabaseExitNonZero) {
-  const fs::path dir = TempDir("flags");
+  TestDir tmp("flags");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const fs::path& dir = tmp.path();
   {
-    ServerProcess server(dir, {"--max_poses=0"});
-    EXPECT_TRUE(server.address().empty());
+    ServerProcess server(TCPCAL_SERVER, dir, {"--max_poses=0"});
+    EXPECT_FALSE(server.started());
+    EXPECT_EQ(server.error().rfind(
+                  "tcpcal-server exited before listening (exit status 2); "
+                  "its log:\n",
+                  0),
+              0u)
+        << server.error();
     EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 2);
     EXPECT_NE(server.log().find("--max_poses must be > 0"), std::string::npos)
         << server.log();
   }
   {
     fs::create_directories(dir / "adir");
-    ServerProcess server(dir, {"--db=" + (dir / "adir").string()});
+    ServerProcess server(TCPCAL_SERVER, dir,
+                         {"--db=" + (dir / "adir").string()});
     EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 1);
     EXPECT_NE(server.log().find((dir / "adir").string()), std::string::npos)
         << server.log();
   }
-  fs::remove_all(dir);
 }
 
 // The tcpcal CLI against the server.
@@ -281,26 +214,25 @@ CliRun Tcpcal(const std::string& args) {
 class CliServerTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(TempDir("cli"));
-    server_ = new ServerProcess(*dir_, {});
+    dir_ = new testing::ScopedTempDir("tcpcal-server-process-test-cli");
+    if (dir_->ok()) server_ = new ServerProcess(TCPCAL_SERVER, dir_->path());
   }
   static void TearDownTestSuite() {
-    server_->Signal(SIGTERM);
-    server_->Wait(std::chrono::seconds(30));
+    if (server_ != nullptr) server_->Stop();
     delete server_;
-    fs::remove_all(*dir_);
     delete dir_;
   }
   void SetUp() override {
-    ASSERT_FALSE(server_->address().empty()) << server_->log();
+    ASSERT_TRUE(dir_->ok()) << dir_->error();
+    ASSERT_TRUE(server_->started()) << server_->error();
   }
   std::string Server() const { return " --server " + server_->address(); }
 
-  static fs::path* dir_;
+  static testing::ScopedTempDir* dir_;
   static ServerProcess* server_;
 };
 
-fs::path* CliServerTest::dir_ = nullptr;
+testing::ScopedTempDir* CliServerTest::dir_ = nullptr;
 ServerProcess* CliServerTest::server_ = nullptr;
 
 TEST_F(CliServerTest, SolveGivesTheLocalOutputForEveryDataset) {
@@ -442,9 +374,11 @@ TEST_F(CliServerTest, UnknownToolsAndAnAbsentServerAreClearErrors) {
 }
 
 TEST(Example, TheReadmeClientProgramCalibratesAFile) {
-  const fs::path dir = TempDir("example");
-  ServerProcess server(dir, {});
-  ASSERT_FALSE(server.address().empty()) << server.log();
+  TestDir tmp("example");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const fs::path& dir = tmp.path();
+  ServerProcess server(TCPCAL_SERVER, dir, {});
+  ASSERT_TRUE(server.started()) << server.error();
   const std::string command = std::string("'") + TCPCAL_EXAMPLE + "' " +
                               server.address() + " '" +
                               (kDatasets / "four_point.csv").string() + "' >'" +
@@ -457,7 +391,6 @@ TEST(Example, TheReadmeClientProgramCalibratesAFile) {
       << testing::ReadFile(dir / "example.out");
   server.Signal(SIGTERM);
   EXPECT_EQ(server.Wait(std::chrono::seconds(30)), 0);
-  fs::remove_all(dir);
 }
 
 }  // namespace
