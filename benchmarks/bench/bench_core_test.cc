@@ -2,8 +2,8 @@
 // helpers, the flag parser, the bench's closed-form estimator (against the
 // engine's least squares, which it must reproduce), the repetition-averaged
 // pairwise estimator, the judging of an estimate against truth, and the
-// server-free pieces of `load` (percentiles, /proc parsing, the listening
-// line, the seeded fleet requests).
+// server-free pieces of `load` (percentiles, /proc parsing, the seeded fleet
+// requests).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -230,15 +230,6 @@ TEST(Load, StatusFieldKb) {
   // This process has a /proc entry; a pid that cannot exist has none.
   EXPECT_GT(ProcStatusKb(static_cast<int>(getpid()), "VmHWM").value_or(0), 0);
   EXPECT_FALSE(ProcStatusKb(0x3fffffff, "VmHWM").has_value());
-}
-
-TEST(Load, ParseListeningLine) {
-  EXPECT_EQ(ParseListeningLine("tcpcal-server listening on 127.0.0.1:4567\n"),
-            "127.0.0.1:4567");
-  EXPECT_EQ(ParseListeningLine("tcpcal-server listening on [::1]:80"),
-            "[::1]:80");
-  EXPECT_EQ(ParseListeningLine("tcpcal-server listening on \n"), "");
-  EXPECT_EQ(ParseListeningLine("E1213 something else"), "");
 }
 
 TEST(Load, FleetRequestsAreSeededPerIndexAndSolvable) {

@@ -3,12 +3,7 @@
 // the service's cost over bare gRPC reads as a ratio. See --help.
 #include "benchmarks/bench/load.h"
 
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <Eigen/Geometry>
@@ -33,9 +28,9 @@
 #include "benchmarks/bench/subcommands.h"
 #include "client/client.h"
 #include "client/flags.h"
+#include "tests/support/server_process.h"
 #include "tests/support/synthetic.h"
-
-extern char** environ;
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal::bench {
 
@@ -69,18 +64,6 @@ std::optional<int64_t> ProcStatusKb(int pid, const std::string& name) {
   std::stringstream text;
   text << in.rdbuf();
   return StatusFieldKb(text.str(), name);
-}
-
-std::string ParseListeningLine(const std::string& line) {
-  const std::string prefix = "tcpcal-server listening on ";
-  if (line.compare(0, prefix.size(), prefix) != 0) return "";
-  std::string address = line.substr(prefix.size());
-  while (!address.empty() &&
-         (address.back() == '\n' || address.back() == '\r' ||
-          address.back() == ' ')) {
-    address.pop_back();
-  }
-  return address.find(':') == std::string::npos ? "" : address;
 }
 
 namespace {
@@ -185,158 +168,6 @@ std::string LoadAverage() {
 double Seconds(Clock::duration d) {
   return std::chrono::duration<double>(d).count();
 }
-
-// ---------------------------------------------------------------------------
-// A tcpcal-server started by the bench: 127.0.0.1:0, a temporary database,
-// stderr (its log) into a file beside it; SIGTERM at the end.
-class SpawnedServer {
- public:
-  ~SpawnedServer() {
-    if (pid_ > 0) {
-      int code = 0;
-      std::string ignored;
-      Stop(&code, &ignored);
-    }
-    if (stdout_fd_ >= 0) close(stdout_fd_);
-    if (!dir_.empty()) {
-      std::error_code ec;
-      std::filesystem::remove_all(dir_, ec);
-    }
-  }
-
-  bool Start(const std::string& binary, const std::vector<std::string>& extra,
-             std::string* error) {
-    char tmpl[] = "/tmp/tcpcal-bench-load-XXXXXX";
-    if (mkdtemp(tmpl) == nullptr) {
-      *error = "cannot create a temporary directory under /tmp";
-      return false;
-    }
-    dir_ = tmpl;
-    log_path_ = dir_ + "/server.log";
-    int fds[2];
-    if (pipe(fds) != 0) {
-      *error = "pipe() failed";
-      return false;
-    }
-    std::vector<std::string> argv_text = {binary, "--listen=127.0.0.1:0",
-                                          "--db=" + dir_ + "/tools.db"};
-    argv_text.insert(argv_text.end(), extra.begin(), extra.end());
-    std::vector<char*> argv;
-    for (std::string& a : argv_text) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addclose(&actions, fds[0]);
-    posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
-    posix_spawn_file_actions_addclose(&actions, fds[1]);
-    posix_spawn_file_actions_addopen(&actions, 2, log_path_.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = -1;
-    const int rc = posix_spawn(&pid, binary.c_str(), &actions, nullptr,
-                               argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    close(fds[1]);
-    stdout_fd_ = fds[0];
-    if (rc != 0) {
-      *error = "cannot start " + binary + ": " + std::strerror(rc);
-      return false;
-    }
-    pid_ = pid;
-    command_ = "";
-    for (size_t i = 0; i < argv_text.size(); ++i) {
-      command_ += (i ? " " : "") + argv_text[i];
-    }
-    // The one stdout line, within 30 s.
-    std::string line;
-    const Clock::time_point deadline = Clock::now() + std::chrono::seconds(30);
-    while (line.find('\n') == std::string::npos) {
-      const int left_ms = static_cast<int>(
-          std::chrono::duration_cast<std::chrono::milliseconds>(deadline -
-                                                                Clock::now())
-              .count());
-      pollfd p{stdout_fd_, POLLIN, 0};
-      if (left_ms <= 0 || poll(&p, 1, left_ms) <= 0) {
-        *error =
-            "tcpcal-server printed no listening line within 30 s" + LogTail();
-        return false;
-      }
-      char buffer[256];
-      const ssize_t n = read(stdout_fd_, buffer, sizeof(buffer));
-      if (n <= 0) {
-        int status = 0;
-        waitpid(pid_, &status, 0);
-        pid_ = -1;
-        *error = "tcpcal-server exited before listening (" +
-                 DescribeWaitStatus(status) + ")" + LogTail();
-        return false;
-      }
-      line.append(buffer, static_cast<size_t>(n));
-    }
-    address_ = ParseListeningLine(line.substr(0, line.find('\n')));
-    if (address_.empty()) {
-      *error = "unexpected first line from tcpcal-server: '" +
-               line.substr(0, line.find('\n')) + "'";
-      return false;
-    }
-    return true;
-  }
-
-  // SIGTERM, then waits up to 30 s (SIGKILL after). *exit_code: the exit
-  // status, or -1 when it did not exit normally (*how says why).
-  bool Stop(int* exit_code, std::string* how) {
-    if (pid_ <= 0) return false;
-    kill(pid_, SIGTERM);
-    int status = 0;
-    const Clock::time_point deadline = Clock::now() + std::chrono::seconds(30);
-    pid_t r = 0;
-    while ((r = waitpid(pid_, &status, WNOHANG)) == 0 &&
-           Clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    if (r == 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, &status, 0);
-      *how = "did not exit within 30 s of SIGTERM; killed";
-      *exit_code = -1;
-    } else {
-      *how = DescribeWaitStatus(status);
-      *exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    }
-    pid_ = -1;
-    return true;
-  }
-
-  int pid() const { return pid_; }
-  const std::string& address() const { return address_; }
-  const std::string& command() const { return command_; }
-  std::string LogTail() const {
-    std::ifstream in(log_path_);
-    std::stringstream text;
-    text << in.rdbuf();
-    std::string s = text.str();
-    if (s.empty()) return "";
-    if (s.size() > 2000) s = "..." + s.substr(s.size() - 2000);
-    return "; its log:\n" + s;
-  }
-
- private:
-  static std::string DescribeWaitStatus(int status) {
-    if (WIFEXITED(status)) {
-      return "exit status " + std::to_string(WEXITSTATUS(status));
-    }
-    if (WIFSIGNALED(status)) {
-      return "killed by signal " + std::to_string(WTERMSIG(status));
-    }
-    return "wait status " + std::to_string(status);
-  }
-
-  pid_t pid_ = -1;
-  int stdout_fd_ = -1;
-  std::string dir_;
-  std::string log_path_;
-  std::string address_;
-  std::string command_;
-};
 
 // ---------------------------------------------------------------------------
 // Measurements.
@@ -899,8 +730,9 @@ int RunLoad(const std::vector<std::string>& args) {
         "not with --server");
   }
 
-  // The server.
-  std::unique_ptr<SpawnedServer> spawned;
+  // The server, and its folder (which outlives it).
+  std::unique_ptr<testing::ScopedTempDir> server_dir;
+  std::unique_ptr<testing::ServerProcess> spawned;
   std::string address = server;
   int memory_pid = server_pid;
   if (server.empty()) {
@@ -923,9 +755,13 @@ int RunLoad(const std::vector<std::string>& args) {
                          "tcpcal_server; or give --server-binary PATH, or "
                          "--server HOST:PORT)");
     }
-    spawned = std::make_unique<SpawnedServer>();
-    if (!spawned->Start(server_binary, extra_flags, &error)) {
-      return usage_error(error);
+    server_dir = std::make_unique<testing::ScopedTempDir>("tcpcal-bench-load");
+    if (!server_dir->ok()) return usage_error(server_dir->error());
+    spawned = std::make_unique<testing::ServerProcess>(
+        server_binary, server_dir->path(), extra_flags);
+    if (!spawned->started()) {
+      spawned->Stop();
+      return usage_error(spawned->error());
     }
     address = spawned->address();
     memory_pid = spawned->pid();
@@ -1009,6 +845,7 @@ int RunLoad(const std::vector<std::string>& args) {
   std::optional<int64_t> hwm_before_fleet, hwm_after_fleet;
 
   auto fail = [&](const std::string& message) {
+    if (spawned) spawned->Stop();
     std::cerr << "tcpcal-bench load: " << message << "\n";
     return 2;
   };
@@ -1299,15 +1136,17 @@ int RunLoad(const std::vector<std::string>& args) {
   // Stop the spawned server.
   std::string stop_note;
   if (spawned) {
-    int code = 0;
-    std::string how;
-    spawned->Stop(&code, &how);
+    const testing::ProcessExit exit = spawned->Stop();
+    // The exit status; -1 when it did not exit normally.
+    const int code = exit.signal == 0 ? exit.code : -1;
     jserver["exit_status"] = code;
-    jserver["exit"] = how;
-    stop_note = "; stopped with SIGTERM: " + how;
+    jserver["exit"] = exit.how;
+    stop_note = "; stopped with SIGTERM: " + exit.how;
     if (code != 0) {
-      std::cerr << "tcpcal-bench load: the server did not exit cleanly (" << how
-                << ")" << spawned->LogTail() << "\n";
+      const std::string tail = spawned->LogTail();
+      std::cerr << "tcpcal-bench load: the server did not exit cleanly ("
+                << exit.how << ")" << (tail.empty() ? "" : "; its log:\n")
+                << tail << "\n";
     }
   }
   j["server"] = jserver;

@@ -1,6 +1,6 @@
 // Pieces of `tcpcal-bench load` (load.cc) that do not need a server, exposed
-// for bench_core_test: latency percentiles, /proc status parsing, the
-// server's listening line, and the synthetic 8-pose requests.
+// for bench_core_test: latency percentiles, /proc status parsing, and the
+// synthetic 8-pose requests.
 #ifndef TCPCAL_BENCHMARKS_BENCH_LOAD_H_
 #define TCPCAL_BENCHMARKS_BENCH_LOAD_H_
 
@@ -26,9 +26,6 @@ std::optional<int64_t> StatusFieldKb(const std::string& status_text,
 // Reads /proc/PID/status and returns StatusFieldKb of it; nullopt when the
 // process is not there or not readable.
 std::optional<int64_t> ProcStatusKb(int pid, const std::string& name);
-
-// "tcpcal-server listening on HOST:PORT" -> "HOST:PORT"; "" otherwise.
-std::string ParseListeningLine(const std::string& line);
 
 // Synthetic 8-pose request number index of a fleet (or a pool): seeded by
 // (seed, index) alone, so any request can be made without the others.
