@@ -5,17 +5,20 @@ must turn non-finite numbers into null), key figures must be present and
 finite, every SVG must parse as XML with an <svg> root and drawn series, every
 Markdown summary must exist. `load` runs small against a tcpcal-server it
 starts itself (the one built beside tcpcal-bench) and against one started
-here (--server, --server-pid). No timing assertions.
+here (--server, --server-pid), and is interrupted by SIGINT and SIGTERM
+(it must clean up and exit within seconds). No timing assertions otherwise.
 
 usage: bench_smoke.py TCPCAL_BENCH OUT_DIR SHARED_DATASETS_DIR
 """
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
 import sys
+import time
 import xml.etree.ElementTree as ET
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -198,6 +201,66 @@ def check_load(bench, out):
         check(proc.wait(timeout=30) == 0, "external server: exit status")
 
 
+def check_load_interrupted(bench, out, sig, expect, group):
+    """`load` stopped by a signal in a 30 s case: it stops its server, removes
+    the server's folder and exits 128 + the signal, within seconds. group:
+    the signal goes to the whole process group, server included, as a
+    terminal's Ctrl-C does; else to the bench alone, as kill(1) does."""
+    name = signal.Signals(sig).name
+    err_path = os.path.join(out, f"load_{name}.err")
+    with open(err_path, "w+") as err:
+        proc = subprocess.Popen(
+            [bench, "load", "--out", os.path.join(out, f"load_{name}"),
+             "--modes", "unary", "--clients", "1", "--duration", "30"],
+            stdout=subprocess.DEVNULL, stderr=err, text=True,
+            start_new_session=True)
+        try:
+            # "tcpcal-bench load: started BINARY --listen=... --db=DIR/tools.db
+            # (pid N) on HOST:PORT" once its server listens.
+            started = None
+            deadline = time.monotonic() + 30
+            while started is None and time.monotonic() < deadline and \
+                    proc.poll() is None:
+                time.sleep(0.05)
+                err.seek(0)
+                started = re.search(r"started .* --db=(\S+)/tools\.db "
+                                    r"\(pid (\d+)\)", err.read())
+            check(started is not None,
+                  f"load {name}: no server started: {err.read()[-500:]}")
+            if started is None:
+                return
+            folder, pid = started.group(1), int(started.group(2))
+            check(os.path.isdir(folder), f"load {name}: no folder {folder}")
+            time.sleep(0.5)  # into the first case
+            if group:
+                os.killpg(proc.pid, sig)
+            else:
+                proc.send_signal(sig)
+            start = time.monotonic()
+            try:
+                code = proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                code = None
+            took = time.monotonic() - start
+            err.seek(0)
+            text = err.read()
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    check(code == expect,
+          f"load {name}: exit {code} after {took:.1f} s, expected {expect}\n"
+          f"{text[-1000:]}")
+    check(took < 10, f"load {name}: took {took:.1f} s to stop")
+    check(text.endswith("tcpcal-bench load: interrupted\n"),
+          f"load {name}: stderr ends {text[-300:]!r}")
+    check(not os.path.exists(folder), f"load {name}: {folder} left behind")
+    check(not os.path.exists(f"/proc/{pid}"),
+          f"load {name}: server {pid} still there")
+    check(not os.path.exists(os.path.join(out, f"load_{name}", "load.json")),
+          f"load {name}: wrote a report")
+
+
 def main():
     bench, out, datasets = sys.argv[1:4]
     shutil.rmtree(out, ignore_errors=True)
@@ -299,6 +362,8 @@ def main():
                   "speed: ratio")
 
     check_load(bench, out)
+    check_load_interrupted(bench, out, signal.SIGINT, 130, group=True)
+    check_load_interrupted(bench, out, signal.SIGTERM, 143, group=False)
 
     if failures:
         print(f"{len(failures)} check(s) failed")

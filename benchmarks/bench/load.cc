@@ -3,6 +3,7 @@
 // the service's cost over bare gRPC reads as a ratio. See --help.
 #include "benchmarks/bench/load.h"
 
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -170,6 +171,48 @@ double Seconds(Clock::duration d) {
 }
 
 // ---------------------------------------------------------------------------
+// SIGINT and SIGTERM during a run: the handler only notes the signal; the
+// case loops, the streams' generators and the wait for a started server
+// look at it, and RunLoad then stops the server, removes its folder and
+// exits 128 + the signal's number. SA_RESETHAND: a second signal takes its
+// default action at once.
+std::atomic<int> interrupt_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free,
+              "the handler's store must be async-signal-safe");
+
+void NoteInterrupt(int signal) {
+  interrupt_signal.store(signal, std::memory_order_relaxed);
+}
+
+bool Interrupted() {
+  return interrupt_signal.load(std::memory_order_relaxed) != 0;
+}
+
+// Installs NoteInterrupt for SIGINT and SIGTERM while it lives.
+class InterruptHandlers {
+ public:
+  InterruptHandlers() {
+    interrupt_signal.store(0);
+    struct sigaction action = {};
+    action.sa_handler = NoteInterrupt;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESTART | SA_RESETHAND;
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~InterruptHandlers() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  InterruptHandlers(const InterruptHandlers&) = delete;
+  InterruptHandlers& operator=(const InterruptHandlers&) = delete;
+
+ private:
+  struct sigaction old_int_ = {};
+  struct sigaction old_term_ = {};
+};
+
+// ---------------------------------------------------------------------------
 // Measurements.
 
 // What one case (one service, one concurrency) measured.
@@ -212,8 +255,10 @@ class Budget {
                             std::chrono::duration<double>(duration_s_));
     taken_ = 0;
   }
-  // Up to n more requests for a thread; 0 when the case is over.
+  // Up to n more requests for a thread; 0 when the case is over (or the run
+  // interrupted).
   int64_t Take(int64_t n) {
+    if (Interrupted()) return 0;
     if (requests_ <= 0) return Clock::now() < deadline_ ? n : 0;
     const int64_t got = taken_.fetch_add(n);
     if (got >= requests_) return 0;
@@ -268,7 +313,7 @@ void RunThreads(int n, Budget* budget,
 std::vector<std::unique_ptr<Client>> MakeClients(const std::string& address,
                                                  int n, std::string* error) {
   std::vector<std::unique_ptr<Client>> clients;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n && !Interrupted(); ++i) {
     ClientOptions options;
     options.address = address;
     options.timeout = std::chrono::milliseconds(30000);
@@ -436,7 +481,7 @@ Stats RunStreams(bool echo, std::vector<std::unique_ptr<Client>>& clients,
           int64_t next = 0;
           const absl::Status status = client.CalibrateStream(
               [&](v1::CalibrateRequest* request) {
-                if (next == b) return false;
+                if (next == b || Interrupted()) return false;
                 sent[static_cast<size_t>(next)] = Clock::now();
                 *request = full[static_cast<size_t>(next)];
                 ++next;
@@ -488,7 +533,7 @@ Stats RunFleet(bool echo, std::vector<std::unique_ptr<Client>>& clients,
         };
         if (echo) {
           std::vector<v1::CalibrateRequest> batch;
-          while (next < total) {
+          while (next < total && !Interrupted()) {
             batch.clear();
             while (next < total &&
                    static_cast<int>(batch.size()) < settings.batch_size) {
@@ -513,7 +558,7 @@ Stats RunFleet(bool echo, std::vector<std::unique_ptr<Client>>& clients,
         s->latency_us.reserve(static_cast<size_t>(mine));
         const absl::Status status = client.CalibrateStream(
             [&](v1::CalibrateRequest* request) {
-              if (next >= total) return false;
+              if (next >= total || Interrupted()) return false;
               make(request);
               sent[static_cast<size_t>(count++)] = Clock::now();
               return true;
@@ -624,7 +669,9 @@ int RunLoad(const std::vector<std::string>& args) {
       "load_latency.svg, load_throughput.svg and load_ratio.svg into --out.\n"
       "Exit status 0 when the report was written (failed calls are in it),\n"
       "2 on bad usage, an unreachable or unstartable server, or an\n"
-      "unwritable report.");
+      "unwritable report. SIGINT (Ctrl-C) or SIGTERM ends the run without a\n"
+      "report: the started server is stopped, its folder removed, and the\n"
+      "exit status is 128 + the signal's number (130 for SIGINT).");
   flags.AddString("out", &out, "output directory (created if missing)");
   flags.AddString("server", &server,
                   "HOST:PORT of a running tcpcal-server (empty: start one)");
@@ -730,9 +777,20 @@ int RunLoad(const std::vector<std::string>& args) {
         "not with --server");
   }
 
+  // From here on, SIGINT and SIGTERM end the run through interrupted().
+  InterruptHandlers interrupt_handlers;
   // The server, and its folder (which outlives it).
   std::unique_ptr<testing::ScopedTempDir> server_dir;
   std::unique_ptr<testing::ServerProcess> spawned;
+  // Ends an interrupted run. Open connections would hold the server's
+  // graceful shutdown for its whole grace period: clients go first.
+  auto interrupted = [&](std::vector<std::unique_ptr<Client>>* clients =
+                             nullptr) {
+    if (clients != nullptr) clients->clear();
+    if (spawned) spawned->Stop();
+    std::cerr << "tcpcal-bench load: interrupted\n";
+    return 128 + interrupt_signal.load();
+  };
   std::string address = server;
   int memory_pid = server_pid;
   if (server.empty()) {
@@ -757,9 +815,12 @@ int RunLoad(const std::vector<std::string>& args) {
     }
     server_dir = std::make_unique<testing::ScopedTempDir>("tcpcal-bench-load");
     if (!server_dir->ok()) return usage_error(server_dir->error());
+    testing::ServerProcessOptions options;
+    options.cancelled = Interrupted;
     spawned = std::make_unique<testing::ServerProcess>(
-        server_binary, server_dir->path(), extra_flags);
+        server_binary, server_dir->path(), extra_flags, options);
     if (!spawned->started()) {
+      if (Interrupted()) return interrupted();
       spawned->Stop();
       return usage_error(spawned->error());
     }
@@ -779,9 +840,10 @@ int RunLoad(const std::vector<std::string>& args) {
 
   // Requests for unary and stream modes.
   std::vector<v1::CalibrateRequest> pool;
-  for (int i = 0; i < pool_size; ++i) {
+  for (int i = 0; i < pool_size && !Interrupted(); ++i) {
     pool.push_back(FleetRequest(static_cast<uint64_t>(seed) + 1000003, i, 5));
   }
+  if (Interrupted()) return interrupted();
 
   Report report;
   report.subcommand = "load";
@@ -876,6 +938,7 @@ int RunLoad(const std::vector<std::string>& args) {
     for (int c : clients_n) {
       std::vector<std::unique_ptr<Client>> clients =
           MakeClients(address, c, &error);
+      if (Interrupted()) return interrupted(&clients);
       if (clients.empty()) return fail(error);
       // Warm-up: connections up, server threads and caches warm.
       for (auto& client : clients) {
@@ -886,8 +949,10 @@ int RunLoad(const std::vector<std::string>& args) {
       }
       Stats cal = RunUnary(false, clients, pool, settings, tick);
       ++cases_done;
+      if (Interrupted()) return interrupted(&clients);
       Stats echo = RunUnary(true, clients, pool, settings, tick);
       ++cases_done;
+      if (Interrupted()) return interrupted(&clients);
       const double r50 =
           Percentile(cal.latency_us, 0.5) / Percentile(echo.latency_us, 0.5);
       const double r99 =
@@ -970,6 +1035,7 @@ int RunLoad(const std::vector<std::string>& args) {
     for (int c : streams_n) {
       std::vector<std::unique_ptr<Client>> clients =
           MakeClients(address, c, &error);
+      if (Interrupted()) return interrupted(&clients);
       if (clients.empty()) return fail(error);
       {
         const std::vector<v1::CalibrateRequest> warm(
@@ -983,8 +1049,10 @@ int RunLoad(const std::vector<std::string>& args) {
       }
       Stats cal = RunStreams(false, clients, pool, settings, tick);
       ++cases_done;
+      if (Interrupted()) return interrupted(&clients);
       Stats echo = RunStreams(true, clients, pool, settings, tick);
       ++cases_done;
+      if (Interrupted()) return interrupted(&clients);
       const double r = cal.Throughput() / echo.Throughput();
       Json cj = Json::Object();
       cj["streams"] = c;
@@ -1028,12 +1096,15 @@ int RunLoad(const std::vector<std::string>& args) {
   if (run_fleet) {
     std::vector<std::unique_ptr<Client>> clients =
         MakeClients(address, fleet_streams, &error);
+    if (Interrupted()) return interrupted(&clients);
     if (clients.empty()) return fail(error);
     std::vector<v1::CalibrateRequest> templates;
-    for (int64_t i = 0; i < std::min<int64_t>(fleet_templates, fleet_total);
+    for (int64_t i = 0;
+         i < std::min<int64_t>(fleet_templates, fleet_total) && !Interrupted();
          ++i) {
       templates.push_back(FleetRequest(static_cast<uint64_t>(seed), i, tools));
     }
+    if (Interrupted()) return interrupted(&clients);
     hwm_before_fleet = memory("VmHWM");
     Json fj = Json::Object();
     fj["templates"] = static_cast<int64_t>(templates.size());
@@ -1065,6 +1136,7 @@ int RunLoad(const std::vector<std::string>& args) {
           RunFleet(echo, clients, templates, static_cast<uint64_t>(seed),
                    fleet_total, tools, settings, &done, &generate_s,
                    [&] { progress.Update(static_cast<long>(done.load())); });
+      if (Interrupted()) return interrupted(&clients);
       progress.Finish();
       const std::optional<int64_t> hwm = memory("VmHWM");
       if (!echo) hwm_after_fleet = hwm;
@@ -1134,6 +1206,7 @@ int RunLoad(const std::vector<std::string>& args) {
   j["targets"] = targets;
 
   // Stop the spawned server.
+  if (Interrupted()) return interrupted();
   std::string stop_note;
   if (spawned) {
     const testing::ProcessExit exit = spawned->Stop();
@@ -1174,6 +1247,7 @@ int RunLoad(const std::vector<std::string>& args) {
     report.plots.emplace_back("load_ratio.svg", ratio_plot);
     md += "![ratio](load_ratio.svg)\n";
   }
+  if (Interrupted()) return interrupted();
   if (!WriteReport(report, out, &error)) return fail(error);
   return 0;
 }
