@@ -29,7 +29,8 @@ set_tests_properties(tcpcal_benchmarks_smoke PROPERTIES
 #   build/benchmarks/tcpcal_rpc_benchmarks
 add_executable(tcpcal_rpc_benchmarks rpc_benchmark.cc)
 target_link_libraries(tcpcal_rpc_benchmarks PRIVATE
-  tcpcal::service tcpcal::rpc_client glog::glog benchmark::benchmark)
+  tcpcal::service tcpcal::rpc_client tcpcal::testing glog::glog
+  benchmark::benchmark)
 target_compile_definitions(tcpcal_rpc_benchmarks PRIVATE
   TCPCAL_SHARED_DIR="${TCPCAL_SHARED_DIR}")
 add_test(NAME tcpcal_rpc_benchmarks_smoke

@@ -4,14 +4,12 @@
 //
 //   build/benchmarks/tcpcal_rpc_benchmarks
 //
-// (the server's per-call log lines go to /tmp/tcpcal_rpc_benchmark_logs).
-//
 // The server runs in this process (its own threads, a real TCP socket on
-// 127.0.0.1, a real SQLite file under /tmp); every client has a channel of
+// 127.0.0.1, a real SQLite file and its per-call log lines in a temporary
+// folder, removed at the end); every client has a channel of
 // its own. Unary cases report latency percentiles (p50_us, p90_us, p99_us)
 // besides the mean; stream cases report problems per second.
 #include <benchmark/benchmark.h>
-#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -28,6 +26,7 @@
 #include "server/convert.h"
 #include "server/server.h"
 #include "solver/kinematics.h"
+#include "tests/support/temp_dir.h"
 
 namespace tcpcal {
 namespace {
@@ -75,15 +74,16 @@ v1::Problem AsFlangePoses(const v1::Problem& joints,
   return poses;
 }
 
+// The run's folder (set by main) and its environment, made on first use.
+fs::path scratch_dir;
+Env* env = nullptr;
+
 Env& GetEnv() {
-  static Env* env = [] {
+  if (env == nullptr) {
     auto* e = new Env();
-    const fs::path dir = fs::temp_directory_path() /
-                         ("tcpcal_rpc_benchmark_" + std::to_string(getpid()));
-    fs::remove_all(dir);
     ServerConfig config;
     config.listen = "127.0.0.1:0";
-    config.db_path = (dir / "tools.db").string();
+    config.db_path = (scratch_dir / "tools.db").string();
     absl::StatusOr<std::unique_ptr<Server>> server = Server::Start(config);
     if (!server.ok()) {
       std::fprintf(stderr, "cannot start the server: %s\n",
@@ -124,9 +124,17 @@ Env& GetEnv() {
     e->joints.mutable_problem()->set_robot_model_name("ur5e");
     *e->joint_poses.mutable_problem() =
         AsFlangePoses(e->joints.problem(), *model);
-    return e;
-  }();
+    env = e;
+  }
   return *env;
+}
+
+// Stops the server, if one was started, before its folder goes.
+void StopEnv() {
+  if (env == nullptr) return;
+  env->server->Shutdown(std::chrono::seconds(5));
+  delete env;
+  env = nullptr;
 }
 
 Client MakeClient() {
@@ -274,12 +282,15 @@ BENCHMARK_TEMPLATE(BM_Stream, false)
 }  // namespace tcpcal
 
 int main(int argc, char** argv) {
-  // The server logs one line per call, as in production: to files under
-  // /tmp/tcpcal_rpc_benchmark_logs, not to the terminal.
-  const std::filesystem::path logs =
-      std::filesystem::temp_directory_path() / "tcpcal_rpc_benchmark_logs";
-  std::filesystem::create_directories(logs);
-  FLAGS_log_dir = logs.string();
+  tcpcal::testing::ScopedTempDir scratch("tcpcal-rpc-benchmark");
+  if (!scratch.ok()) {
+    std::fprintf(stderr, "%s\n", scratch.error().c_str());
+    return 1;
+  }
+  tcpcal::scratch_dir = scratch.path();
+  // The server logs one line per call, as in production: to files in the
+  // run's folder, not to the terminal.
+  FLAGS_log_dir = scratch.path().string();
   // As tcpcal-server does: no stat(2) of the zone file per log line.
   setenv("TZ", ":/etc/localtime", /*overwrite=*/0);
   tzset();
@@ -288,5 +299,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
+  tcpcal::StopEnv();
+  google::ShutdownGoogleLogging();
   return 0;
 }
