@@ -4,6 +4,7 @@ add_library(tcpcal_solver
   kinematics.cc
   linear_model.cc
   rotation.cc
+  statistics.cc
 )
 add_library(tcpcal::solver ALIAS tcpcal_solver)
 target_include_directories(tcpcal_solver PUBLIC ${PROJECT_SOURCE_DIR})

@@ -15,6 +15,7 @@
 
 #include "solver/cost_functions.h"
 #include "solver/linear_model.h"
+#include "solver/statistics.h"
 
 namespace tcpcal {
 namespace {
@@ -665,6 +666,8 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   // its inliers before judging again.)
   std::vector<bool> outlier(pose_count, false);
   double sigma = options.sigma_mm;
+  // Degrees of freedom of the last sigma estimate.
+  int sigma_dof = 3 * pose_count - unknowns;
   auto recentre = [&] {
     if (!pairwise) return;
     std::vector<double> pose_weights(pose_count);
@@ -672,9 +675,17 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
     pins = internal::PinsAt(model, unweighted, tcp, pose_weights);
     norms = ResidualNorms(model, tcp, pins);
   };
+  // The rule's threshold holds for sigma known; for an estimate the ratio
+  // |e| / sigma-hat has heavier tails, the more so the fewer its degrees of
+  // freedom, and the threshold grows to keep the same false-alarm
+  // probability (see statistics.h).
   auto flag = [&](double s) {
+    const double threshold =
+        sigma_given ? options.outlier_threshold_sigma
+                    : internal::StudentizedThreshold(
+                          options.outlier_threshold_sigma, sigma_dof);
     for (int i = 0; i < pose_count; ++i) {
-      outlier[i] = norms[i] > options.outlier_threshold_sigma * s;
+      outlier[i] = norms[i] > threshold * s;
     }
     recentre();
   };
@@ -687,8 +698,8 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
         ++inliers;
       }
     }
-    const int dof = 3 * inliers - unknowns;
-    return dof > 0 ? std::sqrt(sum / dof) : -1.0;
+    sigma_dof = 3 * inliers - unknowns;
+    return sigma_dof > 0 ? std::sqrt(sum / sigma_dof) : -1.0;
   };
   auto flag_outliers = [&] {
     std::fill(outlier.begin(), outlier.end(), false);
@@ -703,6 +714,7 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
       sigma = inlier_sigma();
       return;
     }
+    sigma_dof = 3 * pose_count - unknowns;
     flag(robust);
     for (int pass = 0; pass < 2; ++pass) {
       sigma = inlier_sigma();

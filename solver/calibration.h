@@ -82,9 +82,13 @@ struct SolveOptions {
   // Touch noise per axis, mm. 0: estimated from the inlier residuals,
   // sigma^2 = sum |e_i|^2 / (3 m - n) (m inlier poses, n unknowns).
   double sigma_mm = 0.0;
-  // A pose is an outlier when |e_i| > outlier_threshold_sigma * sigma.
-  // 4.03 is sqrt of the 3-dof chi-square 99.9% point: about one clean pose
-  // in a thousand is flagged.
+  // A pose is an outlier when |e_i| > outlier_threshold_sigma * sigma for
+  // sigma given. 4.03 is sqrt of the 3-dof chi-square 99.9% point: about
+  // one clean pose in a thousand is flagged. With sigma estimated from d
+  // degrees of freedom (3 m - n) the threshold is the one with the same
+  // false-alarm probability for |e| / sigma-hat (|e|^2 / 3 sigma-hat^2
+  // taken as F(3, d)): 5.69 at d = 12 (6 poses, one pin), 4.19 at d = 100,
+  // 4.03 for large d.
   double outlier_threshold_sigma = 4.03;
   // A direction of the TCP is unobservable when its singular value is below
   // rank_tolerance times the largest.

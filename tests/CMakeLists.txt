@@ -23,6 +23,7 @@ tcpcal_add_test(support_test SOURCES support_test.cc LIBS tcpcal::testing)
 
 # Solver (no proto).
 tcpcal_add_test(rotation_test SOURCES rotation_test.cc LIBS tcpcal::solver)
+tcpcal_add_test(statistics_test SOURCES statistics_test.cc LIBS tcpcal::solver)
 tcpcal_add_test(calibration_test SOURCES calibration_test.cc
   LIBS tcpcal::solver tcpcal::testing Ceres::ceres)
 tcpcal_add_test(monte_carlo_test SOURCES monte_carlo_test.cc
