@@ -76,7 +76,9 @@ estimation:
                        default: estimated from the inlier residuals
   --outlier-threshold K
                        flag a pose as an outlier when its tip miss exceeds
-                       K sigma (default 4.03, the 3-dof chi-square 99.9% point)
+                       K sigma (default 4.03, the 3-dof chi-square 99.9% point;
+                       with sigma estimated, the threshold of the same
+                       false-alarm rate: 5.69 sigma-hat for 6 poses on a pin)
   --formulation NAME   pivot (default: TCP and one pin per group) | pairwise
                        (the paper's (A_j - A_i) r = 0 over pose pairs)
 server (default: solve here, in this process):
