@@ -108,18 +108,31 @@ double StudentizedThreshold(double threshold_sigma, int dof) {
     return threshold_sigma;
   }
   if (dof <= 0) return std::numeric_limits<double>::infinity();
+  // A solve asks for the same few values again and again: the last answer
+  // per thread goes without the lock.
+  thread_local double last_threshold_sigma = 0.0;
+  thread_local int last_dof = 0;
+  thread_local double last_threshold = 0.0;
+  if (threshold_sigma == last_threshold_sigma && dof == last_dof) {
+    return last_threshold;
+  }
   static std::mutex mu;
   static std::map<std::pair<double, int>, double>* cache =
       new std::map<std::pair<double, int>, double>();
   std::lock_guard<std::mutex> lock(mu);
   const auto key = std::make_pair(threshold_sigma, dof);
   auto it = cache->find(key);
-  if (it != cache->end()) return it->second;
-  const double q = ChiSquare3Survival(threshold_sigma * threshold_sigma);
-  const double threshold =
-      q > 0.0 ? std::sqrt(3.0 * FUpperQuantile(3.0, dof, q)) : threshold_sigma;
-  cache->emplace(key, threshold);
-  return threshold;
+  if (it == cache->end()) {
+    const double q = ChiSquare3Survival(threshold_sigma * threshold_sigma);
+    const double threshold = q > 0.0
+                                 ? std::sqrt(3.0 * FUpperQuantile(3.0, dof, q))
+                                 : threshold_sigma;
+    it = cache->emplace(key, threshold).first;
+  }
+  last_threshold_sigma = threshold_sigma;
+  last_dof = dof;
+  last_threshold = it->second;
+  return last_threshold;
 }
 
 }  // namespace tcpcal::internal
