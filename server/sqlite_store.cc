@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <system_error>
 #include <thread>
 #include <unordered_map>
@@ -379,6 +380,18 @@ absl::Status NoTool(const std::string& robot, const std::string& tool) {
       absl::StrCat("no tool ", Quoted(tool), " on robot ", Quoted(robot)));
 }
 
+// The latest revision of the model, a deletion included; nullopt when the
+// name has none.
+absl::StatusOr<std::optional<RobotModelEntry>> LatestModel(
+    Connection& c, const std::string& name) {
+  Query q(c, kLatestModel);
+  q.Bind(1, name);
+  absl::StatusOr<bool> row = q.Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return std::nullopt;
+  return ModelEntry(q);
+}
+
 absl::Status NoModel(const std::string& name) {
   return absl::NotFoundError(absl::StrCat("no robot model ", Quoted(name)));
 }
@@ -673,14 +686,10 @@ absl::StatusOr<RobotModelEntry> SqliteStore::SaveModel(
   std::lock_guard<std::mutex> lock(c.mu());
   Transaction txn(c);
   TCPCAL_RETURN_IF_ERROR(txn.status());
+  absl::StatusOr<std::optional<RobotModelEntry>> latest = LatestModel(c, name);
+  if (!latest.ok()) return latest.status();
   RobotModelEntry e;
-  {
-    Query q(c, kLatestModel);
-    q.Bind(1, name);
-    absl::StatusOr<bool> row = q.Step();
-    if (!row.ok()) return row.status();
-    e.revision = *row ? q.Int(1) + 1 : 1;
-  }
+  e.revision = *latest ? (*latest)->revision + 1 : 1;
   e.name = name;
   e.saved_at_us = NowMicros();
   e.model = model;
@@ -693,12 +702,10 @@ absl::StatusOr<RobotModelEntry> SqliteStore::SaveModel(
 absl::StatusOr<RobotModelEntry> SqliteStore::GetModel(const std::string& name) {
   Connection& c = reader();
   std::lock_guard<std::mutex> lock(c.mu());
-  Query q(c, kLatestModel);
-  q.Bind(1, name);
-  absl::StatusOr<bool> row = q.Step();
-  if (!row.ok()) return row.status();
-  if (!*row) return NoModel(name);
-  RobotModelEntry e = ModelEntry(q);
+  absl::StatusOr<std::optional<RobotModelEntry>> latest = LatestModel(c, name);
+  if (!latest.ok()) return latest.status();
+  if (!*latest) return NoModel(name);
+  RobotModelEntry e = **std::move(latest);
   if (e.deleted) {
     return absl::NotFoundError(absl::StrCat(
         "robot model ", Quoted(name), " was deleted at revision ", e.revision));
@@ -730,21 +737,16 @@ absl::StatusOr<RobotModelEntry> SqliteStore::DeleteModel(
   std::lock_guard<std::mutex> lock(c.mu());
   Transaction txn(c);
   TCPCAL_RETURN_IF_ERROR(txn.status());
-  RobotModelEntry e;
-  {
-    Query q(c, kLatestModel);
-    q.Bind(1, name);
-    absl::StatusOr<bool> row = q.Step();
-    if (!row.ok()) return row.status();
-    if (!*row) return NoModel(name);
-    RobotModelEntry latest = ModelEntry(q);
-    if (latest.deleted) {
-      return absl::NotFoundError(
-          absl::StrCat("robot model ", Quoted(name),
-                       " was already deleted at revision ", latest.revision));
-    }
-    e.revision = latest.revision + 1;
+  absl::StatusOr<std::optional<RobotModelEntry>> latest = LatestModel(c, name);
+  if (!latest.ok()) return latest.status();
+  if (!*latest) return NoModel(name);
+  if ((*latest)->deleted) {
+    return absl::NotFoundError(absl::StrCat("robot model ", Quoted(name),
+                                            " was already deleted at revision ",
+                                            (*latest)->revision));
   }
+  RobotModelEntry e;
+  e.revision = (*latest)->revision + 1;
   e.name = name;
   e.saved_at_us = NowMicros();
   e.note = note;
