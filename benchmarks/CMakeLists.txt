@@ -57,6 +57,7 @@ add_library(tcpcal_bench_core STATIC
   bench/load.cc
   bench/report.cc
   bench/speed.cc
+  bench/subcommands.cc
   bench/svg_plot.cc
   bench/sweep.cc
 )

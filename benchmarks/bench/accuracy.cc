@@ -528,15 +528,11 @@ int RunAccuracy(const std::vector<std::string>& args) {
                 "include every problem's figures in accuracy.json (not only "
                 "the per-file aggregates)");
   std::vector<std::string> inputs;
+  if (std::optional<int> done =
+          ParseSubcommandFlags("accuracy", flags, args, &inputs)) {
+    return *done;
+  }
   std::string error;
-  if (!flags.Parse(args, &inputs, &error)) {
-    std::cerr << "tcpcal-bench accuracy: " << error << "\n";
-    return 2;
-  }
-  if (flags.help_requested()) {
-    std::cout << flags.Help();
-    return 0;
-  }
   if (inputs.empty()) {
     std::cerr << "tcpcal-bench accuracy: no DIR or CSV given (see --help)\n";
     return 2;

@@ -68,21 +68,10 @@ int RunGenerate(const std::vector<std::string>& args) {
   flags.AddString("reference_tcp", &reference_tcp,
                   "X,Y,Z (mm): the reference tool's TCP");
   flags.AddInt("seed", &seed, 0, 2147483647, "random seed");
-  std::vector<std::string> positional;
+  if (std::optional<int> done = ParseSubcommandFlags("generate", flags, args)) {
+    return *done;
+  }
   std::string error;
-  if (!flags.Parse(args, &positional, &error)) {
-    std::cerr << "tcpcal-bench generate: " << error << "\n";
-    return 2;
-  }
-  if (flags.help_requested()) {
-    std::cout << flags.Help();
-    return 0;
-  }
-  if (!positional.empty()) {
-    std::cerr << "tcpcal-bench generate: unexpected argument '" << positional[0]
-              << "'\n";
-    return 2;
-  }
   if (name.empty() || name.find('/') != std::string::npos) {
     std::cerr << "tcpcal-bench generate: --name must be a plain file stem\n";
     return 2;

@@ -232,6 +232,20 @@ struct Stats {
     latency_us.insert(latency_us.end(), other.latency_us.begin(),
                       other.latency_us.end());
   }
+  // One stream result answered at `now`: its status counted, and its
+  // latency when index is one of the first `sent_count` requests, whose
+  // send times `sent` holds.
+  void Answer(const v1::CalibrateResponse& response, int64_t index,
+              const std::vector<Clock::time_point>& sent, int64_t sent_count,
+              Clock::time_point now) {
+    answered += 1;
+    results[v1::Status_Name(response.result().status())] += 1;
+    if (index >= 0 && index < sent_count) {
+      latency_us.push_back(std::chrono::duration<double, std::micro>(
+                               now - sent[static_cast<size_t>(index)])
+                               .count());
+    }
+  }
   double Throughput() const { return seconds > 0 ? answered / seconds : kNan; }
   int64_t ErrorCount() const {
     int64_t n = 0;
@@ -488,15 +502,7 @@ Stats RunStreams(bool echo, std::vector<std::unique_ptr<Client>>& clients,
                 return true;
               },
               [&](int64_t index, v1::CalibrateResponse&& response) {
-                const Clock::time_point now = Clock::now();
-                s->answered += 1;
-                s->results[v1::Status_Name(response.result().status())] += 1;
-                if (index >= 0 && index < b) {
-                  s->latency_us.push_back(
-                      std::chrono::duration<double, std::micro>(
-                          now - sent[static_cast<size_t>(index)])
-                          .count());
-                }
+                s->Answer(response, index, sent, b, Clock::now());
               },
               settings.stream_options);
           if (!status.ok()) CountError(status, s);
@@ -564,16 +570,8 @@ Stats RunFleet(bool echo, std::vector<std::unique_ptr<Client>>& clients,
               return true;
             },
             [&](int64_t index, v1::CalibrateResponse&& response) {
-              const Clock::time_point now = Clock::now();
-              s->answered += 1;
+              s->Answer(response, index, sent, mine, Clock::now());
               done->fetch_add(1, std::memory_order_relaxed);
-              s->results[v1::Status_Name(response.result().status())] += 1;
-              if (index >= 0 && index < mine) {
-                s->latency_us.push_back(
-                    std::chrono::duration<double, std::micro>(
-                        now - sent[static_cast<size_t>(index)])
-                        .count());
-              }
             },
             settings.stream_options);
         if (!status.ok()) CountError(status, s);
@@ -713,20 +711,14 @@ int RunLoad(const std::vector<std::string>& args) {
   flags.AddInt("pool", &pool_size, 1, 100000,
                "distinct requests cycled through in unary and stream mode");
   flags.AddInt("seed", &seed, 0, 2147483647, "random seed");
-  std::vector<std::string> positional;
-  std::string error;
   auto usage_error = [](const std::string& message) {
     std::cerr << "tcpcal-bench load: " << message << "\n";
     return 2;
   };
-  if (!flags.Parse(args, &positional, &error)) return usage_error(error);
-  if (flags.help_requested()) {
-    std::cout << flags.Help();
-    return 0;
+  if (std::optional<int> done = ParseSubcommandFlags("load", flags, args)) {
+    return *done;
   }
-  if (!positional.empty()) {
-    return usage_error("unexpected argument '" + positional[0] + "'");
-  }
+  std::string error;
   if (duration > 0 && requests > 0) {
     return usage_error("give --duration or --requests, not both");
   }

@@ -89,21 +89,10 @@ int RunSpeed(const std::vector<std::string>& args) {
   flags.AddInt("max_reps", &max_reps, 5, 10000000, "maximum runs per case");
   flags.AddDouble("sigma", &sigma, {0.0, 10.0}, "touch noise, mm per axis");
   flags.AddInt("seed", &seed, 0, 2147483647, "random seed");
-  std::vector<std::string> positional;
+  if (std::optional<int> done = ParseSubcommandFlags("speed", flags, args)) {
+    return *done;
+  }
   std::string error;
-  if (!flags.Parse(args, &positional, &error)) {
-    std::cerr << "tcpcal-bench speed: " << error << "\n";
-    return 2;
-  }
-  if (flags.help_requested()) {
-    std::cout << flags.Help();
-    return 0;
-  }
-  if (!positional.empty()) {
-    std::cerr << "tcpcal-bench speed: unexpected argument '" << positional[0]
-              << "'\n";
-    return 2;
-  }
   Report report;
   report.subcommand = "speed";
   Json& j = report.json;

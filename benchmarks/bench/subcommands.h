@@ -12,8 +12,11 @@
 #ifndef TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
 #define TCPCAL_BENCHMARKS_BENCH_SUBCOMMANDS_H_
 
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "client/flags.h"
 
 namespace tcpcal::bench {
 
@@ -24,6 +27,15 @@ struct Subcommand {
   const char* summary;  // one line for the top-level --help
   SubcommandFn run;
 };
+
+// Parses a subcommand's flags (name: e.g. "generate"), its other arguments
+// into *positional when given; without positional, any is bad usage.
+// Returns the exit status when the run ends here: 2 after "tcpcal-bench
+// NAME: WHAT" on stderr for bad usage, 0 after the help on stdout for
+// --help; nullopt to go on.
+std::optional<int> ParseSubcommandFlags(
+    const char* name, FlagSet& flags, const std::vector<std::string>& args,
+    std::vector<std::string>* positional = nullptr);
 
 int RunAccuracy(const std::vector<std::string>& args);
 int RunSweep(const std::vector<std::string>& args);

@@ -143,21 +143,10 @@ int RunSweep(const std::vector<std::string>& args) {
                       "outlier-size sweep, mm");
   flags.AddDoubleList("repetition_values", &repetitions, Range{1, 1000},
                       "repetitions sweep (groups)");
-  std::vector<std::string> positional;
+  if (std::optional<int> done = ParseSubcommandFlags("sweep", flags, args)) {
+    return *done;
+  }
   std::string error;
-  if (!flags.Parse(args, &positional, &error)) {
-    std::cerr << "tcpcal-bench sweep: " << error << "\n";
-    return 2;
-  }
-  if (flags.help_requested()) {
-    std::cout << flags.Help();
-    return 0;
-  }
-  if (!positional.empty()) {
-    std::cerr << "tcpcal-bench sweep: unexpected argument '" << positional[0]
-              << "'\n";
-    return 2;
-  }
   testing::SyntheticSpec base;
   base.poses_per_group = base_poses;
   base.sigma_mm = base_sigma;
