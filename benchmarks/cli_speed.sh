@@ -56,25 +56,34 @@ measure fleet "$naive $fleet" "$tcpcal solve --format json $fleet"
 /usr/bin/python3 - "$work" <<'EOF'
 import json, sys, os
 work = sys.argv[1]
-def means(name):
-    """Each command's mean and standard deviation of hyperfine's runs, ms."""
+def runs(name):
+    """Each command's mean and standard deviation of the wall time, and its
+    mean CPU time (user + system), ms."""
     with open(os.path.join(work, name + ".json")) as f:
-        results = json.load(f)["results"]
-    return ([r["mean"] * 1000 for r in results],
-            [r["stddev"] * 1000 for r in results])
-(help_ms,), (help_sd,) = means("help")
-(four,), (four_sd,) = means("four_point")
-(long_naive, long_cli), (long_naive_sd, long_cli_sd) = means("long")
-(fleet_naive, fleet_cli), (fleet_naive_sd, fleet_cli_sd) = means("fleet")
+        return [(r["mean"] * 1000, r["stddev"] * 1000,
+                 (r["user"] + r["system"]) * 1000) for r in json.load(f)["results"]]
 def verdict(ok):
     return "holds" if ok else "MISSED"
-print("| case | naive_closed_form ms | tcpcal ms | ratio | target | verdict |")
+def cell(r):
+    return f"{r[0]:.2f} ± {r[1]:.2f} (CPU {r[2]:.2f})"
+(help,) = runs("help")
+(four,) = runs("four_point")
+long_naive, long_cli = runs("long")
+fleet_naive, fleet_cli = runs("fleet")
+print("Wall time, mean ± standard deviation over the runs, and CPU time (user + "
+      "system), ms; ratios of the wall times (of the CPU times):")
+print()
+print("| case | naive_closed_form | tcpcal | ratio | target | verdict |")
 print("| --- | --- | --- | --- | --- | --- |")
-print(f"| `tcpcal help` | | {help_ms:.2f} ± {help_sd:.2f} | | <= 10 ms | {verdict(help_ms <= 10)} |")
-print(f"| `tcpcal solve four_point.csv` (4 poses) | | {four:.2f} ± {four_sd:.2f} | | | |")
-r = long_cli / long_naive
-print(f"| `long_stream.csv`, 20,000 poses, `--format json` | {long_naive:.2f} ± {long_naive_sd:.2f} | {long_cli:.2f} ± {long_cli_sd:.2f} | {r:.2f} | <= 1.5 | {verdict(r <= 1.5)} |")
-r = fleet_cli / fleet_naive
-print(f"| 450-problem fleet (`tcpcal-bench generate --problems 450`), `--format json` | {fleet_naive:.2f} ± {fleet_naive_sd:.2f} | {fleet_cli:.2f} ± {fleet_cli_sd:.2f} | {r:.2f} | <= 3 | {verdict(r <= 3)} |")
+print(f"| `tcpcal help` | | {cell(help)} | | <= 10 ms | {verdict(help[0] <= 10)} |")
+print(f"| `tcpcal solve four_point.csv` (4 poses) | | {cell(four)} | | | |")
+for name, naive, cli, target in [
+        ("`long_stream.csv`, 20,000 poses, `--format json`", long_naive, long_cli, 1.5),
+        ("450-problem fleet (`tcpcal-bench generate --problems 450`), `--format json`",
+         fleet_naive, fleet_cli, 3)]:
+    r = cli[0] / naive[0]
+    print(f"| {name} | {cell(naive)} | {cell(cli)} | {r:.2f} ({cli[2] / naive[2]:.2f}) "
+          f"| <= {target} | {verdict(r <= target)} |")
+print()
 print(f"load average: {' '.join(open('/proc/loadavg').read().split()[:3])}")
 EOF
