@@ -46,20 +46,56 @@ set_tests_properties(tcpcal_rpc_benchmarks_smoke PROPERTIES
 add_executable(tcpcal_store_benchmark store_benchmark.cc)
 target_link_libraries(tcpcal_store_benchmark PRIVATE tcpcal::store Threads::Threads)
 
+# Saves and solves through tcpcal-server replicas on one PostgreSQL database
+# (started by the binary, fsync on), beside one server on SQLite. By hand
+# (README, "Several servers"):
+#   build/benchmarks/tcpcal-replicas-bench --out bench-out/replicas.json
+# The smoke test runs two short cases: it proves the binary runs, nothing
+# about time.
+add_executable(tcpcal_replicas_bench replicas_benchmark.cc)
+set_target_properties(tcpcal_replicas_bench PROPERTIES
+  OUTPUT_NAME tcpcal-replicas-bench)
+target_link_libraries(tcpcal_replicas_bench PRIVATE
+  tcpcal::client tcpcal::testing gflags)
+target_compile_definitions(tcpcal_replicas_bench PRIVATE
+  TCPCAL_DATASETS_DIR="${TCPCAL_DATASETS_DIR}")
+add_dependencies(tcpcal_replicas_bench tcpcal_server)
+add_test(NAME tcpcal_replicas_bench_smoke
+  COMMAND tcpcal_replicas_bench --cases=save_pg_3,save_sqlite_1,solve_pg_3
+          --seconds=0.2 --warmup_seconds=0.1 --clients=2)
+set_tests_properties(tcpcal_replicas_bench_smoke PROPERTIES
+  LABELS "benchmark;smoke" TIMEOUT 180)
+
 # tcpcal-bench: accuracy on stored datasets, Monte Carlo sweeps, generated
 # datasets, speed, and load on tcpcal-server (gRPC), each written as JSON, Markdown and SVG (README.md,
 # "Benchmarks"). Built with or without the tests.
+# Each subcommand is X.cc (its flags and run), X_measure.cc and X_report.cc
+# (bench/report.h); report, table and svg_plot are the pieces they share.
+# The reports' JSON is nlohmann-json (Debian nlohmann-json3-dev).
+find_package(nlohmann_json 3 REQUIRED)
 add_library(tcpcal_bench_core STATIC
   bench/accuracy.cc
+  bench/accuracy_measure.cc
+  bench/accuracy_report.cc
   bench/estimators.cc
   bench/generate.cc
-  bench/json.cc
+  bench/generate_measure.cc
+  bench/generate_report.cc
   bench/load.cc
+  bench/load_measure.cc
+  bench/load_report.cc
+  bench/load_requests.cc
+  bench/load_server.cc
   bench/report.cc
   bench/speed.cc
+  bench/speed_measure.cc
+  bench/speed_report.cc
   bench/subcommands.cc
   bench/svg_plot.cc
   bench/sweep.cc
+  bench/sweep_measure.cc
+  bench/sweep_report.cc
+  bench/table.cc
 )
 target_include_directories(tcpcal_bench_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_bench_core PUBLIC
@@ -69,6 +105,9 @@ target_link_libraries(tcpcal_bench_core PUBLIC
   tcpcal::flags
   tcpcal::client
   tcpcal::testing
+  nlohmann_json::nlohmann_json
+  glog::glog
+  absl::strings
 )
 add_executable(tcpcal_bench bench/bench_main.cc)
 set_target_properties(tcpcal_bench PROPERTIES OUTPUT_NAME tcpcal-bench)

@@ -1,11 +1,9 @@
 # The command-line conventions of tcpcal and tcpcal-bench: cli11_flags.h on
-# CLI11 (header-only, Debian libcli11-dev), and FlagSet (flags.h, plain C++)
-# until tcpcal-bench has moved off it. GLOBAL: the headers' users elsewhere
+# CLI11 (header-only, Debian libcli11-dev). GLOBAL: the headers' users elsewhere
 # in the tree link CLI11::CLI11 through tcpcal::flags.
 find_package(CLI11 2.1 REQUIRED GLOBAL)
 add_library(tcpcal_flags
   cli11_flags.cc
-  flags.cc
 )
 add_library(tcpcal::flags ALIAS tcpcal_flags)
 target_include_directories(tcpcal_flags PUBLIC ${PROJECT_SOURCE_DIR})

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <limits>
+#include <vector>
 
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "cli/cli11_flags.h"
 
 namespace tcpcal::cli {
@@ -68,7 +71,7 @@ bool IsUriTarget(const std::string& address) {
 
 }  // namespace
 
-std::string WithDefaultPort(const std::string& address) {
+std::string WithDefaultPortOne(const std::string& address) {
   const std::string port = ":" + std::to_string(kDefaultPort);
   if (address.empty() || IsUriTarget(address)) return address;
   if (address.front() == '[') {
@@ -82,6 +85,15 @@ std::string WithDefaultPort(const std::string& address) {
   if (colons == 0) return address + port;
   if (colons > 1) return "[" + address + "]" + port;  // a bare IPv6 address
   return address;
+}
+
+// Each of HOST:PORT,HOST:PORT,... (the client balances over several) gets
+// the default port when it has none.
+std::string WithDefaultPort(const std::string& address) {
+  if (IsUriTarget(address)) return address;
+  std::vector<std::string> parts = absl::StrSplit(address, ',');
+  for (std::string& part : parts) part = WithDefaultPortOne(part);
+  return absl::StrJoin(parts, ",");
 }
 
 CommandLine::CommandLine()
@@ -210,7 +222,8 @@ CommandLine::CommandLine()
             "output; port " +
                 std::to_string(kDefaultPort) +
                 " when none is given ($TCPCAL_SERVER is not read: say it "
-                "here)");
+                "here). Several servers: HOST:PORT,HOST:PORT,... (calls are "
+                "balanced; a server that is down is avoided)");
   solve->get_option("--server")->group(server);
   AddSwitch(solve, "--save", &s.save,
             "keep each OK result in the server's tool library under its "
@@ -230,6 +243,14 @@ CommandLine::CommandLine()
       ->group(server);
   AddText(solve, "--note", &s.note,
           "with --save: a note kept with each saved record")
+      ->group(server);
+  AddText(solve, "--request-id", &s.request_id,
+          "with --save: the request id of every save of this run. Running "
+          "the same command again with the same ID (say, after a timeout) "
+          "returns the records the first run saved instead of adding "
+          "revisions; use a new ID for a new calibration")
+      ->type_name("ID")
+      ->default_str("a new id per save")
       ->group(server);
   AddNumber(solve, "--timeout", &s.timeout_s, Range::Above(0),
             "with --server: give up after S seconds")
@@ -254,7 +275,9 @@ CommandLine::CommandLine()
                      const std::string& description) {
     CLI::App* app = app_->add_subcommand(name, description);
     app->footer(Format(kLibraryExitStatus, what));
-    AddServer(app, &l.server, "tcpcal-server");
+    AddServer(app, &l.server,
+              "tcpcal-server; several: HOST:PORT,HOST:PORT,... (balanced, "
+              "a server that is down avoided)");
     app->get_option("--server")->group("server");
     AddNumber(app, "--timeout", &l.timeout_s, Range::Above(0),
               "give up after S seconds")
@@ -383,6 +406,9 @@ std::optional<std::string> CommandLine::CheckSolve() const {
   if (s.files.empty() && s.cad_tcp.empty()) return "no FILE given";
   if (s.save && s.server.empty()) {
     return "--save stores in the tool library of a server: give --server";
+  }
+  if (!s.request_id.empty() && !s.save) {
+    return "--request-id names the saves of a run: give --save";
   }
   if (s.server.empty() && (s.max_rms_mm > 0.0 || s.max_residual_mm > 0.0 ||
                            !s.note.empty() || s.timeout_s > 0.0)) {

@@ -66,6 +66,9 @@ struct SolveFlags {
   double max_rms_mm = 0.0;
   double max_residual_mm = 0.0;
   std::string note;
+  // With --save: the request id of every save of the run; empty: a new id
+  // per save.
+  std::string request_id;
   double timeout_s = 0.0;
 };
 

@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <optional>
+#include <set>
+#include <string>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -140,6 +143,9 @@ absl::Status SolveRemote(const SolveFlags& flags, const SolveInput& input,
       save->set_max_rms_mm(flags.max_rms_mm);
       save->set_max_residual_mm(flags.max_residual_mm);
       save->set_note(flags.note);
+      // One run saves each tool once (RunSolve checks), so one id serves
+      // every problem: it names the save of that tool.
+      request.set_request_id(flags.request_id);
     }
     slot.push_back(static_cast<int>(i));
   }
@@ -177,6 +183,22 @@ int RunSolve(const SolveFlags& flags, std::ostream& out, std::ostream& err) {
            "the poses of the logs are not used\n";
   }
   const SolveInput input = ReadProblems(flags, err);
+  if (!flags.request_id.empty()) {
+    // A request id names one save of a tool: two problems of one tool
+    // would make the second save a "retry" of the first.
+    std::set<std::pair<std::string, std::string>> tools;
+    for (size_t i = 0; i < input.problems.size(); ++i) {
+      if (!input.row_errors[i].empty()) continue;
+      const v1::Problem& p = input.problems[i];
+      if (!tools.insert({p.robot(), p.tool()}).second) {
+        err << "tcpcal solve: --request-id: two problems save tool '"
+            << p.tool() << "' of robot '" << p.robot()
+            << "', and one request id names one save of a tool; save them "
+               "in separate runs\n";
+        return kExitRefused;
+      }
+    }
+  }
   v1::BatchResponse response;
   for (size_t i = 0; i < input.problems.size(); ++i) response.add_results();
   Progress progress(err, !flags.quiet);

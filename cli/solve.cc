@@ -144,11 +144,13 @@ SolveInput ReadProblems(const SolveFlags& flags, std::ostream& err) {
     for (LogProblem& p : log->problems) {
       input.problems.push_back(std::move(p.problem));
       input.row_errors.push_back(absl::StrJoin(p.errors, "; "));
+      input.rotations.push_back(std::move(p.world_from_flange_rotations));
     }
   }
   if (flags.files.empty()) {
     input.problems.emplace_back();
     input.row_errors.emplace_back();
+    input.rotations.emplace_back();
   }
   for (v1::Problem& problem : input.problems) ApplyFlags(flags, &problem);
   return input;
@@ -205,7 +207,7 @@ int RunLocalSolve(const SolveFlags& flags, std::ostream& out, std::ostream& err,
   ParallelFor(static_cast<int>(input.problems.size()), batch, [&](int i) {
     *response.mutable_results(i) =
         input.row_errors[i].empty()
-            ? SolveProblem(input.problems[i])
+            ? SolveProblem(input.problems[i], input.rotations[i])
             : InvalidInputResult(input.problems[i], input.row_errors[i]);
   });
   return PrintResults(flags, response, input.refused, out);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "Eigen/Core"
 #include "cli/commands.h"
 #include "tcpcal/v1/calibration.pb.h"
 
@@ -20,6 +21,9 @@ namespace tcpcal::cli {
 struct SolveInput {
   std::vector<v1::Problem> problems;
   std::vector<std::string> row_errors;
+  // The rotations the reader converted, so that a local solve does not
+  // convert them again (empty for a joint log).
+  std::vector<std::vector<Eigen::Matrix3d>> rotations;
   bool refused = false;
 };
 SolveInput ReadProblems(const SolveFlags& flags, std::ostream& err);

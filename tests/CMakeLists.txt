@@ -8,9 +8,10 @@ include(GoogleTest)
 # tests registered with ctest one by one. Tests find the project's datasets
 # through TCPCAL_DATASETS_DIR and the built CLI through TCPCAL_CLI. DATASETS:
 # the binary reads the datasets, and its main() first checks that they are
-# there (support/datasets_main.cc).
+# there (support/datasets_main.cc). FILTER: a gtest filter of the cases to
+# register one by one (the others are registered by the caller).
 function(tcpcal_add_test name)
-  cmake_parse_arguments(ARG "DATASETS" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "DATASETS" "FILTER" "SOURCES;LIBS" ${ARGN})
   if(ARG_DATASETS)
     add_executable(${name} ${ARG_SOURCES}
                    ${CMAKE_CURRENT_SOURCE_DIR}/support/datasets_main.cc)
@@ -23,17 +24,31 @@ function(tcpcal_add_test name)
     TCPCAL_DATASETS_DIR="${TCPCAL_DATASETS_DIR}"
     TCPCAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     TCPCAL_CLI="$<TARGET_FILE:tcpcal>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(ARG_FILTER)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER ${ARG_FILTER})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 # The test support library's process and folder helpers.
 tcpcal_add_test(support_test SOURCES support_test.cc LIBS tcpcal::testing)
 
-# Solver (no proto).
+# Solver (no proto), one binary per unit of solver/ (solver_test_util.h:
+# the helpers they share). Ceres for the tests that check against it or
+# include the solver's internal headers.
 tcpcal_add_test(rotation_test SOURCES rotation_test.cc LIBS tcpcal::solver)
 tcpcal_add_test(statistics_test SOURCES statistics_test.cc LIBS tcpcal::solver)
-tcpcal_add_test(calibration_test DATASETS SOURCES calibration_test.cc
-  LIBS tcpcal::solver tcpcal::testing Ceres::ceres)
+foreach(unit
+    cost_functions linear_model
+    pivot_model pairwise_model base_tool direct_input repetitions
+    robust_fit observability covariance solve)
+  tcpcal_add_test(${unit}_test SOURCES ${unit}_test.cc
+    LIBS tcpcal::solver tcpcal::testing Ceres::ceres)
+endforeach()
+# The synthetic generator of tests/support, checked against the datasets.
+tcpcal_add_test(synthetic_test DATASETS SOURCES synthetic_test.cc
+  LIBS tcpcal::solver tcpcal::testing)
 tcpcal_add_test(monte_carlo_test SOURCES monte_carlo_test.cc
   LIBS tcpcal::solver tcpcal::testing)
 # Forward kinematics, checked through the model files and the engine edge.
@@ -41,6 +56,7 @@ tcpcal_add_test(kinematics_test SOURCES kinematics_test.cc
   LIBS tcpcal::solver tcpcal::io tcpcal::engine)
 
 # Ingest, engine edge and CLI.
+tcpcal_add_test(text_scan_test SOURCES text_scan_test.cc LIBS tcpcal::io)
 tcpcal_add_test(approach_log_test DATASETS SOURCES approach_log_test.cc
   LIBS tcpcal::io tcpcal::testing)
 tcpcal_add_test(robot_model_file_test DATASETS SOURCES robot_model_file_test.cc
@@ -54,16 +70,31 @@ tcpcal_add_test(commands_test SOURCES commands_test.cc LIBS tcpcal::cli_commands
 tcpcal_add_test(cli_test DATASETS SOURCES cli_test.cc LIBS tcpcal::proto tcpcal::testing)
 add_dependencies(cli_test tcpcal)
 
-# The tool library and robot-model store (real SQLite files in a temp dir).
+# The tool library and robot-model store: real SQLite files in a temp dir,
+# and a real PostgreSQL server that the binary starts itself. The SQLite
+# cases are ctest tests one by one; the PostgreSQL ones run as one ctest
+# test, in one process, so that they share one server (initdb takes seconds
+# on a busy machine).
 tcpcal_add_test(drift_test SOURCES drift_test.cc LIBS tcpcal::store)
 tcpcal_add_test(store_test SOURCES store_test.cc
-  LIBS tcpcal::store tcpcal::testing SQLite::SQLite3 Threads::Threads)
+  LIBS tcpcal::store tcpcal::testing SQLite::SQLite3 PkgConfig::LIBPQ
+       Threads::Threads
+  FILTER "-*Postgres*")
+add_test(NAME store_test_postgres
+  COMMAND store_test --gtest_filter=*Postgres*)
+set_tests_properties(store_test_postgres PROPERTIES TIMEOUT 300)
 
 # Client-side stubs of the standard gRPC protocols the tests speak.
 add_subdirectory(proto)
 
 # The server's bounded solver pool.
 tcpcal_add_test(work_pool_test SOURCES work_pool_test.cc LIBS tcpcal::service)
+# The service's units on their own: the save policy and the robot-model
+# cache, on real SQLite files.
+tcpcal_add_test(save_policy_test SOURCES save_policy_test.cc
+  LIBS tcpcal::service tcpcal::testing)
+tcpcal_add_test(model_cache_test SOURCES model_cache_test.cc
+  LIBS tcpcal::service tcpcal::io tcpcal::testing)
 
 # The gRPC service in process: a real server on 127.0.0.1, real SQLite.
 tcpcal_add_test(server_test DATASETS SOURCES server_test.cc
@@ -76,6 +107,24 @@ target_compile_definitions(server_process_test PRIVATE
   TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>"
   TCPCAL_EXAMPLE="$<TARGET_FILE:calibrate_file>")
 add_dependencies(server_process_test tcpcal_server tcpcal calibrate_file)
+
+# The client's target lists and request ids (no server).
+tcpcal_add_test(client_test SOURCES client_test.cc LIBS tcpcal::client)
+
+# Several tcpcal-server replicas on one PostgreSQL server that the binary
+# starts itself: a replica SIGKILLed and restarted under eight clients'
+# saves, retries on another replica, replicas that stop or turn NOT_SERVING
+# avoided, the database going away and back. One ctest test, one process:
+# the cases share the PostgreSQL server.
+add_executable(replicas_test replicas_test.cc)
+target_link_libraries(replicas_test PRIVATE tcpcal::client tcpcal::testing
+  tcpcal_test_health GTest::gtest_main)
+target_compile_definitions(replicas_test PRIVATE
+  TCPCAL_DATASETS_DIR="${TCPCAL_DATASETS_DIR}"
+  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
+add_dependencies(replicas_test tcpcal_server)
+add_test(NAME replicas_test COMMAND replicas_test)
+set_tests_properties(replicas_test PROPERTIES TIMEOUT 300)
 
 # Another language as a client: Debian's /usr/bin/python3 with python3-grpcio
 # and python3-protobuf, against a real tcpcal-server.
@@ -116,3 +165,8 @@ add_test(NAME shared_checks
   COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/contract/shared_checks.sh
           $<TARGET_FILE:tcpcal> ${TCPCAL_EXTRA_DATA_DIR})
 set_tests_properties(shared_checks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# The controllers' tool-data formats: round trips, malformed files, the
+# makers' published examples (datasets/frame truth files read as JSON).
+tcpcal_add_test(controllers_test DATASETS SOURCES controllers_test.cc
+  LIBS tcpcal::controllers tcpcal::solver protobuf::libprotobuf)
