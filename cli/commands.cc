@@ -4,8 +4,6 @@
 #include <limits>
 #include <vector>
 
-#include "absl/strings/str_join.h"
-#include "absl/strings/str_split.h"
 #include "cli/cli11_flags.h"
 
 namespace tcpcal::cli {
@@ -88,12 +86,20 @@ std::string WithDefaultPortOne(const std::string& address) {
 }
 
 // Each of HOST:PORT,HOST:PORT,... (the client balances over several) gets
-// the default port when it has none.
+// the default port when it has none. Plain std: the `tcpcal` front binary
+// links no absl (its start-up time, tests/cli_test.cc).
 std::string WithDefaultPort(const std::string& address) {
   if (IsUriTarget(address)) return address;
-  std::vector<std::string> parts = absl::StrSplit(address, ',');
-  for (std::string& part : parts) part = WithDefaultPortOne(part);
-  return absl::StrJoin(parts, ",");
+  std::string out;
+  size_t begin = 0;
+  while (true) {
+    const size_t comma = address.find(',', begin);
+    out += WithDefaultPortOne(address.substr(begin, comma - begin));
+    if (comma == std::string::npos) break;
+    out += ',';
+    begin = comma + 1;
+  }
+  return out;
 }
 
 CommandLine::CommandLine()

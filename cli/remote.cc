@@ -27,11 +27,19 @@ std::string CallError(const absl::Status& status, const std::string& address,
                       double timeout_s) {
   switch (status.code()) {
     case absl::StatusCode::kUnavailable: {
-      // HOST:PORT or [IPV6]:PORT (WithDefaultPort); target URIs as given.
+      // HOST:PORT or [IPV6]:PORT (WithDefaultPort), several of them
+      // separated by commas; target URIs as given.
       const size_t colon = address.rfind(':');
       const bool host_port = colon != std::string::npos &&
                              address.find('/') == std::string::npos &&
                              address.compare(0, 5, "unix:") != 0;
+      if (address.find(',') != std::string::npos) {
+        return absl::StrCat(
+            "cannot reach any of the tcpcal-servers at ", address,
+            ": check that they are running and listening on those ports "
+            "(tcpcal-server --listen), that the host names are right, and "
+            "that no firewall blocks the ports");
+      }
       if (!host_port) {
         return absl::StrCat("cannot reach tcpcal-server at ", address,
                             ": check that it is running and listening there");

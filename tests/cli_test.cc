@@ -208,6 +208,20 @@ TEST(Cli, AnUnreachableServerIsOnePlainSentence) {
   }
 }
 
+TEST(Cli, SeveralServersEachGetTheDefaultPortAndOneSentence) {
+  // Neither 127.0.0.3 nor 127.0.0.1:1 listens: the message names both
+  // addresses as tried, the first with the default port.
+  const CliRun run =
+      Tcpcal("tools list --server 127.0.0.3,127.0.0.1:1 --timeout 2");
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_NE(run.err.find("cannot reach any of the tcpcal-servers at "
+                         "127.0.0.3:50051,127.0.0.1:1: check that they are "
+                         "running"),
+            std::string::npos)
+      << run.err;
+  EXPECT_EQ(run.err.find('\n'), run.err.size() - 1) << run.err;
+}
+
 TEST(Cli, AServerWithoutAPortIsOnTheServersDefaultPort) {
   // Nothing listens on 127.0.0.3 (a server on 127.0.0.1:50051 is not there
   // either): the message names the address tried.
