@@ -20,6 +20,8 @@ std::string Kind(v1::RecordKind kind) {
       return "cad";
     case v1::RECORD_KIND_DELETION:
       return "deleted";
+    case v1::RECORD_KIND_IMPORTED:
+      return "imported";
     default:
       return "?";
   }

@@ -41,7 +41,9 @@ class ToolStore {
  public:
   virtual ~ToolStore() = default;
 
-  // Appends a CALIBRATION or CAD record (kind UNSPECIFIED -> CAD) for
+  // Appends a CALIBRATION, CAD or IMPORTED record (kind UNSPECIFIED -> CAD;
+  // the kind is a plain integer column of both schemas, so IMPORTED needed
+  // no migration) for
   // (record.robot, record.tool): assigns revision = previous + 1 (1 for a new
   // tool), saved_at_us = now (UTC epoch us), and drift against the tool's most
   // recent non-deletion record (even if it was deleted since; a first record

@@ -17,7 +17,7 @@ absl::Status ValidateRecord(const v1::ToolRecord& r) {
   }
   if (r.kind() != v1::RECORD_KIND_UNSPECIFIED &&
       r.kind() != v1::RECORD_KIND_CALIBRATION &&
-      r.kind() != v1::RECORD_KIND_CAD) {
+      r.kind() != v1::RECORD_KIND_CAD && r.kind() != v1::RECORD_KIND_IMPORTED) {
     return absl::InvalidArgumentError(
         absl::StrCat("kind: unknown value ", static_cast<int>(r.kind())));
   }
