@@ -25,10 +25,11 @@ file(RELATIVE_PATH TCPCAL_LIBEXEC_FROM_BIN
 set_source_files_properties(helpers.cc PROPERTIES COMPILE_DEFINITIONS
   TCPCAL_LIBEXEC_FROM_BIN="${TCPCAL_LIBEXEC_FROM_BIN}")
 
-# The tcpcal command line in process: local solves and the results' output
-# (no gRPC).
+# The tcpcal command line in process: local solves, exports to the robot
+# controllers and the results' output (no gRPC).
 add_library(tcpcal_cli
   cli.cc
+  controller_io.cc
   json.cc
   library_output.cc
   output.cc
@@ -39,7 +40,7 @@ add_library(tcpcal::cli ALIAS tcpcal_cli)
 target_include_directories(tcpcal_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_cli
   PUBLIC tcpcal::cli_commands tcpcal::io tcpcal::engine tcpcal::proto
-         absl::strings absl::str_format
+         tcpcal::controllers absl::strings absl::str_format absl::time
 )
 
 # The commands that talk to tcpcal-server: solve --server, tools, models.

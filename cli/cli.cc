@@ -1,5 +1,6 @@
 #include "cli/cli.h"
 
+#include "cli/controller_io.h"
 #include "cli/solve.h"
 
 namespace tcpcal {
@@ -16,6 +17,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out,
     err << command_line.command_path()
         << ": this program does not talk to tcpcal-server; run tcpcal\n";
     return kExitUnavailable;
+  }
+  if (command_line.command() == cli::Command::kExport) {
+    return cli::RunLocalExport(command_line.solve(), command_line.controller(),
+                               out, err);
   }
   return cli::RunLocalSolve(command_line.solve(), out, err, cleanup);
 }

@@ -1,6 +1,7 @@
 #include "cli/commands.h"
 
 #include <algorithm>
+#include <cctype>
 #include <limits>
 #include <vector>
 
@@ -57,6 +58,95 @@ void AddFormat(CLI::App* app, bool* json, const std::string& help) {
 
 void AddServer(CLI::App* app, std::string* server, const std::string& help) {
   AddText(app, "--server", server, help)->type_name("HOST[:PORT]");
+}
+
+constexpr char kExportExitStatus[] =
+    "exit status: 0 every tool exported, 1 some tool not exported (its "
+    "problem not OK, or no such tool), 2 bad usage, an unreadable file or an "
+    "export the controller would refuse, 3 the server could not be reached "
+    "or failed the call.";
+
+constexpr char kImportExitStatus[] =
+    "exit status: 0 every declaration imported, 1 some declaration refused "
+    "(malformed, or refused by the server), 2 bad usage or a file without "
+    "any tool declaration, 3 the server could not be reached or failed the "
+    "call.";
+
+// --controller NAME: refused with the reason for Yaskawa, which has no
+// documented tool-data syntax here (README, "Exporting to a controller").
+void AddController(CLI::App* app, ControllerKind* controller,
+                   const std::string& help) {
+  flags::AddValue(
+      app, "--controller",
+      [controller](const std::string& text, std::string* why) {
+        std::string lower;
+        for (char c : text) lower += static_cast<char>(std::tolower(c));
+        const std::pair<const char*, ControllerKind> names[] = {
+            {"kuka", ControllerKind::kKuka},
+            {"abb", ControllerKind::kAbb},
+            {"fanuc", ControllerKind::kFanuc},
+            {"ur", ControllerKind::kUr}};
+        for (const auto& [name, kind] : names) {
+          if (lower == name) {
+            *controller = kind;
+            return true;
+          }
+        }
+        if (lower == "yaskawa" || lower == "motoman") {
+          *why =
+              "Yaskawa is not supported: no documented syntax of INFORM tool "
+              "data was found (README, \"Exporting to a controller\"); one "
+              "of kuka, abb, fanuc, ur";
+        } else {
+          *why = "'" + text + "' is not one of kuka, abb, fanuc, ur";
+        }
+        return false;
+      },
+      help + " (one of kuka, abb, fanuc, ur)", "NAME", "")
+      ->group("controller");
+}
+
+// The flags of an export: the tools' numbers and names, ABB's load, FANUC's
+// register, where the text goes.
+void AddExportFlags(CLI::App* app, ControllerFlags* c) {
+  AddController(app, &c->controller,
+                "the controller whose syntax to write, required: kuka "
+                "$config.dat TOOL_DATA, abb RAPID tooldata, fanuc a TP "
+                "listing setting UTOOL, ur URScript set_tcp");
+  flags::AddInt(app, "--number", &c->number, 1, std::numeric_limits<int>::max(),
+                "the first tool's number (KUKA TOOL_DATA[N] 1-16, FANUC "
+                "UTOOL[N] 1-10); the others follow, N+1, ...")
+      ->default_str("1, 2, ... in order")
+      ->group("controller");
+  AddText(app, "--name", &c->name,
+          "the tool's name in the controller, for an export of one tool")
+      ->type_name("NAME")
+      ->default_str("the tool's name made a legal identifier")
+      ->group("controller");
+  AddNumber(app, "--mass", &c->mass_kg, Range::Above(0),
+            "abb: the tool's mass, kg. Required: an ABB controller refuses "
+            "a tool without load data, and a wrong load misleads its motion "
+            "and collision supervision")
+      ->type_name("KG")
+      ->default_str("")
+      ->group("controller");
+  flags::AddNumberList(app, "--cog", &c->cog_mm,
+                       flags::NumberList{Range(), 3, 3, "X,Y,Z"},
+                       "abb: the tool's centre of gravity in the flange "
+                       "frame, mm. Required with --mass")
+      ->type_name("X,Y,Z")
+      ->default_str("")
+      ->group("controller");
+  flags::AddInt(app, "--register", &c->fanuc_register, 1, 2000,
+                "fanuc: the position register that carries each frame to "
+                "UTOOL[N] (its old content is overwritten)")
+      ->type_name("R")
+      ->default_str("50")
+      ->group("controller");
+  AddText(app, "--out", &c->out, "write the export to FILE")
+      ->type_name("FILE")
+      ->default_str("stdout")
+      ->group("controller");
 }
 
 bool IsUriTarget(const std::string& address) {
@@ -125,6 +215,39 @@ CommandLine::CommandLine()
       "outliers and observability; all numbers of the results with "
       "--format json.");
   solve->footer(kExitStatus);
+  AddSolveFlags(solve, /*for_export=*/false);
+
+  // export: a local solve, then the controller's syntax.
+  CLI::App* export_app = app_->add_subcommand(
+      "export",
+      "calibrate the approach logs in FILE... here and write each OK tool's "
+      "data in a robot controller's syntax\n"
+      "\n"
+      "Solves as `tcpcal solve` does (every flag of the estimation applies) "
+      "and writes, for each OK tool, the controller's own declaration: KUKA "
+      "TOOL_DATA/TOOL_NAME lines for $config.dat, an ABB RAPID tooldata, a "
+      "FANUC TP listing that sets UTOOL, a URScript set_tcp line. A comment "
+      "names each tool's robot, log, time and RMS. Without a calibrated "
+      "orientation the tool keeps the flange's orientation, and a comment "
+      "says so. A tool whose problem is not OK is not exported: its status "
+      "goes to stderr. To export the tool library's records instead: "
+      "`tcpcal tools export`.");
+  export_app->footer(kExportExitStatus);
+  AddExportFlags(export_app, &controller_);
+  AddSolveFlags(export_app, /*for_export=*/true);
+
+  AddLibraryCommands();
+  for (const auto& [app, command] : {std::pair{solve, Command::kSolve},
+                                     std::pair{export_app, Command::kExport}}) {
+    app->parse_complete_callback(
+        [this, command = command] { command_ = command; });
+  }
+}
+
+// The flags of a solve, here or on tcpcal-server. export solves here and
+// writes the controller's syntax: it takes neither the server's flags nor
+// --format.
+void CommandLine::AddSolveFlags(CLI::App* solve, bool for_export) {
   SolveFlags& s = solve_;
   solve
       ->add_option("FILE", s.files,
@@ -274,9 +397,19 @@ CommandLine::CommandLine()
             "no progress and no save reports on stderr (a drift over the "
             "limit is still reported)")
       ->group("output");
+  if (for_export) {
+    for (const char* name :
+         {"--server", "--save", "--max-rms", "--max-residual", "--note",
+          "--request-id", "--timeout", "--format", "--robot-model-name"}) {
+      solve->remove_option(solve->get_option(name));
+    }
+  }
+}
 
-  // tools and models: the libraries of tcpcal-server.
+// tools and models: the libraries of tcpcal-server.
+void CommandLine::AddLibraryCommands() {
   LibraryFlags& l = library_;
+  ControllerFlags& c = controller_;
   auto library = [&](const std::string& name, const std::string& what,
                      const std::string& description) {
     CLI::App* app = app_->add_subcommand(name, description);
@@ -298,7 +431,8 @@ CommandLine::CommandLine()
 
   CLI::App* tools = library(
       "tools", "tool",
-      "the tool library of tcpcal-server: list, show, history, delete\n"
+      "the tool library of tcpcal-server: list, show, history, delete, "
+      "export, import\n"
       "\n"
       "Every calibration saved with `tcpcal solve --server HOST --save` is "
       "kept under its robot and tool with its revision (1, 2, ...), its "
@@ -321,6 +455,47 @@ CommandLine::CommandLine()
   }
   AddText(tools_delete, "--note", &l.note,
           "a note kept with the deletion record");
+  CLI::App* tools_export =
+      verb(tools, "export",
+           "write the current records of ROBOT's tools (or of TOOL) in a robot "
+           "controller's syntax\n"
+           "\n"
+           "The same text as `tcpcal export`, from the tool library: a comment "
+           "names each tool's robot, revision, source, time and RMS.");
+  tools_export->footer(kExportExitStatus);
+  AddExportFlags(tools_export, &c);
+  CLI::App* tools_import = verb(
+      tools, "import",
+      "save the tool data of a controller's backup FILE in the tool library\n"
+      "\n"
+      "Reads a KUKA $config.dat (TOOL_DATA with TOOL_NAME), an ABB RAPID "
+      "module or system file (tooldata declarations), a FANUC TP listing "
+      "with UTOOL assignments (as `tcpcal export` writes them) or URScript "
+      "set_tcp lines, and saves each tool under ROBOT as a record of kind "
+      "imported (method: direct input), so that the next calibration of the "
+      "tool reports its drift from the controller's data. Unused slots "
+      "(all zero) are skipped; a malformed declaration is refused with its "
+      "line, and the good ones are still saved.");
+  tools_import->footer(kImportExitStatus);
+  AddController(tools_import, &c.controller,
+                "the controller FILE is from; required");
+  tools_import->add_option("FILE", c.file, "the controller's file")->required();
+  AddSwitch(tools_import, "--dry-run", &c.dry_run,
+            "print what would be saved and save nothing (no server is "
+            "called)")
+      ->group("controller");
+  AddText(tools_import, "--note", &l.note,
+          "a note kept with each imported record")
+      ->group("controller");
+  AddText(tools_export, "--robot", &l.robot,
+          "the robot whose tools to export; required")
+      ->type_name("NAME")
+      ->group("controller");
+  AddText(tools_import, "--robot", &l.robot,
+          "the robot to save the file's tools under; required")
+      ->type_name("NAME")
+      ->group("controller");
+  tools_export->add_option("TOOL", l.tool, "one tool; none: every tool");
 
   CLI::App* models = library(
       "models", "model",
@@ -361,11 +536,12 @@ CommandLine::CommandLine()
 
   // Which command ran: each (sub)command's callback names it.
   const std::pair<CLI::App*, Command> commands[] = {
-      {solve, Command::kSolve},
       {tools_list, Command::kToolsList},
       {tools_show, Command::kToolsShow},
       {tools_history, Command::kToolsHistory},
       {tools_delete, Command::kToolsDelete},
+      {tools_export, Command::kToolsExport},
+      {tools_import, Command::kToolsImport},
       {models_save, Command::kModelsSave},
       {models_list, Command::kModelsList},
       {models_show, Command::kModelsShow},
@@ -381,14 +557,18 @@ CommandLine::CommandLine()
 CommandLine::~CommandLine() = default;
 
 bool CommandLine::remote() const {
-  return command_ != Command::kNone &&
-         (command_ != Command::kSolve || !solve_.server.empty());
+  if (command_ == Command::kNone || command_ == Command::kExport) return false;
+  return command_ != Command::kSolve || !solve_.server.empty();
+}
+
+const CLI::App* CommandLine::Leaf() const {
+  const CLI::App* app = app_.get();
+  while (!app->get_subcommands().empty()) app = app->get_subcommands().front();
+  return app;
 }
 
 std::string CommandLine::command_path() const {
-  const CLI::App* app = app_.get();
-  while (!app->get_subcommands().empty()) app = app->get_subcommands().front();
-  return flags::CommandPath(*app);
+  return flags::CommandPath(*Leaf());
 }
 
 std::optional<int> CommandLine::Parse(const std::vector<std::string>& args,
@@ -399,9 +579,15 @@ std::optional<int> CommandLine::Parse(const std::vector<std::string>& args,
   }
   solve_.server = WithDefaultPort(solve_.server);
   library_.server = WithDefaultPort(library_.server);
-  if (command_ == Command::kSolve) {
+  if (command_ == Command::kSolve || command_ == Command::kExport) {
     if (std::optional<std::string> why = CheckSolve()) {
-      return flags::UsageError(*app_->get_subcommand("solve"), *why, err);
+      return flags::UsageError(*Leaf(), *why, err);
+    }
+  }
+  if (command_ == Command::kExport || command_ == Command::kToolsExport ||
+      command_ == Command::kToolsImport) {
+    if (std::optional<std::string> why = CheckController()) {
+      return flags::UsageError(*Leaf(), *why, err);
     }
   }
   return std::nullopt;
@@ -433,6 +619,46 @@ std::optional<std::string> CommandLine::CheckSolve() const {
   if (s.robot_model.empty() &&
       (!s.base_link.empty() || !s.flange_link.empty())) {
     return "--base-link and --flange-link name links of --robot-model FILE";
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> CommandLine::CheckController() const {
+  const ControllerFlags& c = controller_;
+  if (c.controller == ControllerKind::kNone) {
+    return "give --controller NAME (one of kuka, abb, fanuc, ur)";
+  }
+  if (library_.json && (command_ == Command::kToolsExport ||
+                        command_ == Command::kToolsImport)) {
+    return "--format json: the output is the controller's own syntax, resp. "
+           "a table of what was saved; leave --format out";
+  }
+  if ((command_ == Command::kToolsExport ||
+       command_ == Command::kToolsImport) &&
+      library_.robot.empty()) {
+    return "give --robot NAME";
+  }
+  if (command_ == Command::kToolsImport) return std::nullopt;
+  const bool abb = c.controller == ControllerKind::kAbb;
+  const bool has_mass = c.mass_kg > 0.0;
+  const bool has_cog = !c.cog_mm.empty();
+  if (abb && (!has_mass || !has_cog)) {
+    return "abb needs the tool's load, --mass KG and --cog X,Y,Z (mm, "
+           "flange frame): an ABB controller refuses a tooldata without "
+           "one, and a wrong load misleads its motion and collision "
+           "supervision";
+  }
+  if (!abb && (has_mass || has_cog)) {
+    return "--mass and --cog are ABB's load data; this controller's export "
+           "has none";
+  }
+  if (c.fanuc_register != 0 && c.controller != ControllerKind::kFanuc) {
+    return "--register is FANUC's position register; give it with "
+           "--controller fanuc";
+  }
+  if (c.number != 0 && (c.controller == ControllerKind::kAbb ||
+                        c.controller == ControllerKind::kUr)) {
+    return "--number: ABB and UR tools have names, not numbers; give --name";
   }
   return std::nullopt;
 }

@@ -88,9 +88,38 @@ struct LibraryFlags {
   std::string flange_link;
 };
 
+// The robot controllers whose tool data `export`, `tools export` and
+// `tools import` speak (tcpcal::controllers; commands.cc links none of it).
+enum class ControllerKind { kNone, kKuka, kAbb, kFanuc, kUr };
+
+// The controller flags of export, tools export and tools import.
+struct ControllerFlags {
+  ControllerKind controller = ControllerKind::kNone;
+  // The first tool's number; the others follow (N + 1, ...). 0: 1, 2, ...
+  int number = 0;
+  // The one tool's name in the controller; empty: its tcpcal name made a
+  // legal identifier.
+  std::string name;
+  // ABB's load data: the mass (kg, < 0: not given) and the centre of
+  // gravity (X,Y,Z mm in the flange frame, empty: not given).
+  double mass_kg = -1.0;
+  std::vector<double> cog_mm;
+  // FANUC's position register; 0: not given (50).
+  int fanuc_register = 0;
+  // Empty: stdout.
+  std::string out;
+  // tools import: the controller's file, and only print what would be
+  // saved.
+  std::string file;
+  bool dry_run = false;
+};
+
 enum class Command {
   kNone,
   kSolve,
+  kExport,
+  kToolsExport,
+  kToolsImport,
   kToolsList,
   kToolsShow,
   kToolsHistory,
@@ -117,19 +146,26 @@ class CommandLine {
 
   Command command() const { return command_; }
   // Whether command() talks to tcpcal-server (solve --server, tools,
-  // models): only tcpcal-remote links gRPC.
+  // models; not export, which solves here): only tcpcal-remote links gRPC.
   bool remote() const;
   const SolveFlags& solve() const { return solve_; }
   const LibraryFlags& library() const { return library_; }
+  const ControllerFlags& controller() const { return controller_; }
   // "tcpcal tools show", for messages.
   std::string command_path() const;
 
  private:
+  void AddSolveFlags(CLI::App* solve, bool for_export);
+  void AddLibraryCommands();
+  // The innermost subcommand given (the root before Parse).
+  const CLI::App* Leaf() const;
   std::optional<std::string> CheckSolve() const;
+  std::optional<std::string> CheckController() const;
 
   std::unique_ptr<CLI::App> app_;
   SolveFlags solve_;
   LibraryFlags library_;
+  ControllerFlags controller_;
   Command command_ = Command::kNone;
 };
 

@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/time.h"
+#include "cli/controller_io.h"
 #include "cli/library_output.h"
 #include "cli/output.h"
 #include "cli/solve.h"
@@ -309,6 +310,154 @@ int RunTools(Command command, const LibraryFlags& flags, std::ostream& out,
   return kExitOk;
 }
 
+// `tools export`: the current records of the robot's tools (or of one).
+int RunToolsExport(const LibraryFlags& flags, const ControllerFlags& controller,
+                   std::ostream& out, std::ostream& err) {
+  Client client = MakeClient(flags);
+  std::vector<v1::ToolRecord> records;
+  if (!flags.tool.empty()) {
+    absl::StatusOr<v1::ToolRecord> record =
+        client.GetTool(flags.robot, flags.tool);
+    if (!record.ok()) return Fail(record.status(), flags, err);
+    records.push_back(*std::move(record));
+  } else {
+    absl::StatusOr<std::vector<v1::ToolRecord>> tools =
+        client.ListTools(flags.robot);
+    if (!tools.ok()) return Fail(tools.status(), flags, err);
+    records = *std::move(tools);
+  }
+  if (records.empty()) {
+    err << "tcpcal tools export: no tools on robot '" << flags.robot
+        << "'; `tcpcal tools list` lists the robots and tools\n";
+    return kExitNotOk;
+  }
+  std::vector<controllers::ToolData> tools;
+  for (const v1::ToolRecord& record : records) {
+    tools.push_back(ToolDataFromRecord(record));
+  }
+  return WriteExport(controller, std::move(tools), "tcpcal tools export", out,
+                     err);
+}
+
+// The controller's name of an imported tool's slot: "TOOL_DATA[3]", ...
+std::string Slot(ControllerKind controller, const controllers::ToolData& tool) {
+  switch (controller) {
+    case ControllerKind::kKuka:
+      return absl::StrCat("TOOL_DATA[", tool.number, "]");
+    case ControllerKind::kFanuc:
+      return absl::StrCat("UTOOL[", tool.number, "]");
+    case ControllerKind::kAbb:
+      return absl::StrCat("tooldata ", tool.number);
+    case ControllerKind::kUr:
+      return absl::StrCat("set_tcp ", tool.number);
+    case ControllerKind::kNone:
+      break;
+  }
+  return absl::StrCat(tool.number);
+}
+
+// `tools import`: each tool of the file saved as an IMPORTED record (or
+// listed, with --dry-run). Malformed declarations are named on err and make
+// the exit code 1; the good ones are saved all the same.
+int RunToolsImport(const LibraryFlags& flags, const ControllerFlags& controller,
+                   std::ostream& out, std::ostream& err) {
+  const std::string command = "tcpcal tools import";
+  absl::StatusOr<controllers::ImportResult> read = controllers::ImportFile(
+      ToController(controller.controller), controller.file);
+  if (!read.ok()) {
+    err << command << ": " << read.status().message() << "\n";
+    return kExitRefused;
+  }
+  for (const controllers::ImportIssue& skipped : read->skipped) {
+    err << command << ": skipped " << skipped.ToString() << "\n";
+  }
+  for (const controllers::ImportIssue& error : read->errors) {
+    err << command << ": " << error.ToString() << "; not imported\n";
+  }
+  if (read->tools.empty() && read->errors.empty()) {
+    if (!read->skipped.empty()) {
+      err << command << ": " << controller.file
+          << ": nothing to import, every tool declaration was skipped\n";
+      return kExitOk;
+    }
+    err << command << ": " << controller.file << ": no "
+        << controllers::ControllerName(ToController(controller.controller))
+        << " tool declarations found; is --controller right?\n";
+    return kExitRefused;
+  }
+  bool refused = !read->errors.empty();
+  // Two declarations of one name would be two revisions of one tool, the
+  // second drifting from the first: the first is kept.
+  std::set<std::string> names;
+  std::vector<const controllers::ToolData*> tools;
+  for (const controllers::ToolData& tool : read->tools) {
+    if (!names.insert(tool.name).second) {
+      err << command << ": " << controller.file << ": "
+          << Slot(controller.controller, tool) << ": the name '" << tool.name
+          << "' is taken by an earlier tool of the file; not imported\n";
+      refused = true;
+      continue;
+    }
+    tools.push_back(&tool);
+  }
+
+  TextTable table;
+  table.AddColumn(controller.dry_run ? "would save" : "saved",
+                  TextTable::Align::kLeft);
+  table.AddColumn("robot", TextTable::Align::kLeft);
+  table.AddColumn("tool", TextTable::Align::kLeft);
+  for (const char* header : {"x [mm]", "y [mm]", "z [mm]"}) {
+    table.AddColumn(header, TextTable::Align::kRight);
+  }
+  table.AddColumn("orientation", TextTable::Align::kLeft);
+  table.AddColumn("rev", TextTable::Align::kRight);
+  table.AddColumn("drift", TextTable::Align::kLeft);
+  int rows = 0;
+  std::optional<Client> client;
+  if (!controller.dry_run) client.emplace(MakeClient(flags));
+  for (const controllers::ToolData* tool : tools) {
+    v1::SaveToolRequest request;
+    *request.mutable_record() =
+        RecordFromToolData(*tool, flags.robot, controller.file, flags.note);
+    std::vector<std::string> row = {
+        Slot(controller.controller, *tool),
+        flags.robot,
+        tool->name,
+        Fixed(tool->tcp_mm.x(), 4),
+        Fixed(tool->tcp_mm.y(), 4),
+        Fixed(tool->tcp_mm.z(), 4),
+        tool->orientation_taught ? "rotated" : "flange's"};
+    if (client) {
+      absl::StatusOr<v1::ToolRecord> saved = client->SaveTool(request);
+      if (!saved.ok()) {
+        if (saved.status().code() != absl::StatusCode::kInvalidArgument) {
+          if (rows > 0) out << table.Render();
+          return Fail(saved.status(), flags, err);
+        }
+        err << command << ": " << controller.file << ": "
+            << Slot(controller.controller, *tool) << " '" << tool->name
+            << "': the server refuses it: " << saved.status().message() << "\n";
+        refused = true;
+        continue;
+      }
+      row.push_back(absl::StrCat(saved->revision()));
+      const std::string drift = DriftText(saved->drift());
+      row.push_back(drift.empty() ? "-" : drift);
+    } else {
+      row.insert(row.end(), {"-", "-"});
+    }
+    table.AddRow(std::move(row));
+    ++rows;
+  }
+  if (rows > 0) {
+    out << table.Render();
+    out << "(orientation: flange's when the file gives the flange's "
+           "orientation, rotated otherwise; drift: the TCP's move from the "
+           "tool's previous revision)\n";
+  }
+  return refused ? kExitNotOk : kExitOk;
+}
+
 }  // namespace
 
 int RunRemote(const CommandLine& command_line, std::ostream& out,
@@ -321,6 +470,14 @@ int RunRemote(const CommandLine& command_line, std::ostream& out,
     case Command::kToolsHistory:
     case Command::kToolsDelete:
       return RunTools(command_line.command(), command_line.library(), out, err);
+    case Command::kToolsExport:
+      return RunToolsExport(command_line.library(), command_line.controller(),
+                            out, err);
+    case Command::kToolsImport:
+      return RunToolsImport(command_line.library(), command_line.controller(),
+                            out, err);
+    case Command::kExport:
+      break;
     case Command::kModelsSave:
     case Command::kModelsList:
     case Command::kModelsShow:

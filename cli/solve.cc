@@ -125,19 +125,20 @@ bool AttachRobotModel(const SolveFlags& flags, const std::string& file,
 
 }  // namespace
 
-SolveInput ReadProblems(const SolveFlags& flags, std::ostream& err) {
+SolveInput ReadProblems(const SolveFlags& flags, std::ostream& err,
+                        const std::string& command) {
   SolveInput input;
   std::optional<v1::RobotModel> robot_model;
   std::string error;
   for (const std::string& file : flags.files) {
     absl::StatusOr<ApproachLog> log = ReadApproachLog(file);
     if (!log.ok()) {
-      err << "tcpcal solve: " << log.status().message() << "\n";
+      err << command << ": " << log.status().message() << "\n";
       input.refused = true;
       continue;
     }
     if (!AttachRobotModel(flags, file, &*log, &robot_model, &error)) {
-      err << "tcpcal solve: " << error << "\n";
+      err << command << ": " << error << "\n";
       input.refused = true;
       continue;
     }
@@ -182,6 +183,24 @@ int PrintResults(const SolveFlags& flags, const v1::BatchResponse& response,
   return kExitOk;
 }
 
+void SolveHere(const SolveFlags& flags, const SolveInput& input,
+               std::ostream& err, v1::BatchResponse* response) {
+  response->clear_results();
+  for (size_t i = 0; i < input.problems.size(); ++i) response->add_results();
+  Progress progress(err, !flags.quiet);
+  BatchOptions batch;
+  batch.threads = flags.threads;
+  batch.progress = [&progress](int done, int total) {
+    progress.Update(done, total);
+  };
+  ParallelFor(static_cast<int>(input.problems.size()), batch, [&](int i) {
+    *response->mutable_results(i) =
+        input.row_errors[i].empty()
+            ? SolveProblem(input.problems[i], input.rotations[i])
+            : InvalidInputResult(input.problems[i], input.row_errors[i]);
+  });
+}
+
 int RunLocalSolve(const SolveFlags& flags, std::ostream& out, std::ostream& err,
                   Cleanup cleanup) {
   if (flags.cad_tcp.size() == 3 && !flags.files.empty()) {
@@ -197,19 +216,7 @@ int RunLocalSolve(const SolveFlags& flags, std::ostream& out, std::ostream& err,
     input_owner.release();
     response_owner.release();
   }
-  for (size_t i = 0; i < input.problems.size(); ++i) response.add_results();
-  Progress progress(err, !flags.quiet);
-  BatchOptions batch;
-  batch.threads = flags.threads;
-  batch.progress = [&progress](int done, int total) {
-    progress.Update(done, total);
-  };
-  ParallelFor(static_cast<int>(input.problems.size()), batch, [&](int i) {
-    *response.mutable_results(i) =
-        input.row_errors[i].empty()
-            ? SolveProblem(input.problems[i], input.rotations[i])
-            : InvalidInputResult(input.problems[i], input.row_errors[i]);
-  });
+  SolveHere(flags, input, err, &response);
   return PrintResults(flags, response, input.refused, out);
 }
 

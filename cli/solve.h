@@ -26,7 +26,9 @@ struct SolveInput {
   std::vector<std::vector<Eigen::Matrix3d>> rotations;
   bool refused = false;
 };
-SolveInput ReadProblems(const SolveFlags& flags, std::ostream& err);
+// command names the command in those messages.
+SolveInput ReadProblems(const SolveFlags& flags, std::ostream& err,
+                        const std::string& command = "tcpcal solve");
 
 // Progress on stderr for batches that take more than a second: one line
 // per second, and a last line.
@@ -53,6 +55,11 @@ int PrintResults(const SolveFlags& flags, const v1::BatchResponse& response,
 // which ends right after (tens of thousands of messages for a big log,
 // about 5% of a fleet's run).
 enum class Cleanup { kFree, kLeaveToExit };
+
+// Solves input's problems here (bad rows answered INVALID_INPUT), one result
+// per problem in input order, with progress on err unless --quiet.
+void SolveHere(const SolveFlags& flags, const SolveInput& input,
+               std::ostream& err, v1::BatchResponse* response);
 
 // `tcpcal solve` without --server.
 int RunLocalSolve(const SolveFlags& flags, std::ostream& out, std::ostream& err,

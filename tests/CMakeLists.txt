@@ -170,3 +170,10 @@ set_tests_properties(shared_checks PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 # makers' published examples (datasets/frame truth files read as JSON).
 tcpcal_add_test(controllers_test DATASETS SOURCES controllers_test.cc
   LIBS tcpcal::controllers tcpcal::solver protobuf::libprotobuf)
+# tcpcal export, tools export and tools import: the binary against a real
+# tcpcal-server, each export parsed back by the controllers library.
+tcpcal_add_test(controllers_cli_test DATASETS SOURCES controllers_cli_test.cc
+  LIBS tcpcal::controllers tcpcal::proto tcpcal::testing)
+target_compile_definitions(controllers_cli_test PRIVATE
+  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
+add_dependencies(controllers_cli_test tcpcal tcpcal_server)

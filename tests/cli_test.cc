@@ -166,9 +166,9 @@ TEST(Cli, AMisspeltFlagOrCommandGetsDidYouMean) {
 
 TEST(Cli, EveryCommandsHelpComesFromItsFlags) {
   for (const char* command :
-       {"solve", "tools", "tools list", "tools show", "tools history",
-        "tools delete", "models", "models save", "models list", "models show",
-        "models history", "models delete"}) {
+       {"solve", "export", "tools", "tools list", "tools show", "tools history",
+        "tools delete", "tools export", "tools import", "models", "models save",
+        "models list", "models show", "models history", "models delete"}) {
     const CliRun help = Tcpcal(std::string("help ") + command);
     EXPECT_EQ(help.code, 0) << command;
     EXPECT_EQ(help.out.find(std::string("usage: tcpcal ") + command), 0u)
