@@ -81,7 +81,10 @@ controllers::ToolData ToolDataFromRecord(const v1::ToolRecord& record) {
   tool.source.robot = record.robot();
   tool.source.revision = static_cast<int>(record.revision());
   tool.source.log_file = record.source();
-  tool.source.time = Iso8601(absl::FromUnixMicros(record.saved_at_us()));
+  // An imported record's save time is not when the tool was calibrated.
+  if (record.kind() != v1::RECORD_KIND_IMPORTED) {
+    tool.source.time = Iso8601(absl::FromUnixMicros(record.saved_at_us()));
+  }
   if (record.kind() == v1::RECORD_KIND_CALIBRATION) {
     tool.source.rms_mm = record.rms_residual_mm();
   }
@@ -104,6 +107,8 @@ v1::ToolRecord RecordFromToolData(const controllers::ToolData& tool,
   record.set_note(note);
   return record;
 }
+
+bool KeepsOrientation(const v1::ToolRecord&) { return false; }
 
 int WriteExport(const ControllerFlags& flags,
                 std::vector<controllers::ToolData> tools,

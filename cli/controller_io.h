@@ -36,6 +36,9 @@ v1::ToolRecord RecordFromToolData(const controllers::ToolData& tool,
                                   const std::string& file,
                                   const std::string& note);
 
+// Whether a record made by RecordFromToolData keeps the tool's rotation.
+bool KeepsOrientation(const v1::ToolRecord& record);
+
 // Applies the flags (numbers, --name, ABB's load, FANUC's register) to
 // tools, exports them and writes the text to --out or out. command names
 // the command in messages ("tcpcal export"). The exit code: 0, or 2 with

@@ -419,6 +419,12 @@ int RunToolsImport(const LibraryFlags& flags, const ControllerFlags& controller,
     v1::SaveToolRequest request;
     *request.mutable_record() =
         RecordFromToolData(*tool, flags.robot, controller.file, flags.note);
+    if (tool->orientation_taught && !KeepsOrientation(request.record())) {
+      err << command << ": note: " << Slot(controller.controller, *tool) << " '"
+          << tool->name
+          << "': its rotation is not kept, only its TCP (the tool library "
+             "has no tool frame yet)\n";
+    }
     std::vector<std::string> row = {
         Slot(controller.controller, *tool),
         flags.robot,
@@ -452,7 +458,7 @@ int RunToolsImport(const LibraryFlags& flags, const ControllerFlags& controller,
   if (rows > 0) {
     out << table.Render();
     out << "(orientation: flange's when the file gives the flange's "
-           "orientation, rotated otherwise; drift: the TCP's move from the "
+           "orientation, rotated\notherwise; drift: the TCP's move from the "
            "tool's previous revision)\n";
   }
   return refused ? kExitNotOk : kExitOk;

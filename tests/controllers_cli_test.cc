@@ -337,6 +337,14 @@ TEST_F(ControllersCliTest, ImportSavesTheGoodDeclarationsAndNamesTheBadLine) {
   EXPECT_NE(run.err.find(file.string() + ":6:"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("abc"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("not imported"), std::string::npos) << run.err;
+  // The unused slot is listed as skipped; the tool library keeps no tool
+  // frame yet, which the rotated gripper's note says.
+  EXPECT_NE(run.err.find("skipped " + file.string() + ":5: TOOL_DATA[2]"),
+            std::string::npos)
+      << run.err;
+  EXPECT_NE(run.err.find("TOOL_DATA[4] 'gripper': its rotation is not kept"),
+            std::string::npos)
+      << run.err;
   EXPECT_NE(run.out.find("torch"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("gripper"), std::string::npos) << run.out;
 
