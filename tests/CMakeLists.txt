@@ -108,7 +108,7 @@ tcpcal_add_test(security_test DATASETS SOURCES security_test.cc
 # The issue's hostile requests against tcpcal-server as a process with its
 # default flags: statuses, messages, the server staying up, peak memory.
 tcpcal_add_test(hostile_test DATASETS SOURCES hostile_test.cc
-  LIBS tcpcal::client tcpcal::testing)
+  LIBS tcpcal::client tcpcal::testing SQLite::SQLite3)
 target_compile_definitions(hostile_test PRIVATE
   TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
 add_dependencies(hostile_test tcpcal_server)

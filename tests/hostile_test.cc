@@ -7,6 +7,7 @@
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <sys/stat.h>
 
 #include <chrono>
@@ -18,6 +19,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 #include "client/client.h"
 #include "tests/support/command.h"
 #include "tests/support/server_process.h"
@@ -133,10 +135,11 @@ class HostileTest : public ::testing::Test {
     ASSERT_TRUE(server_->started()) << server_->error();
   }
 
-  // The server still answers a real solve.
-  void ExpectStillServing() {
+  // The server still answers a real solve (with token, for --auth_tokens).
+  void ExpectStillServing(const std::string& token = "") {
     ClientOptions options;
     options.address = server_->address();
+    options.token = token;
     options.timeout = std::chrono::milliseconds(20000);
     Client client(options);
     absl::StatusOr<LogRequests> log =
@@ -349,6 +352,79 @@ TEST_F(HostileTest, HugeNotesAreRefusedAndTheListStaysSmall) {
   EXPECT_EQ(tools->size(), 18u);
   ExpectStillServing();
   ExpectPeakWithinBound();
+}
+
+// What a remote error leaves out, the server's log has under the error id;
+// every denial is logged; a name with a line break forges no log line.
+TEST_F(HostileTest, TheLogHasTheDetailsUnderTheErrorIdAndEveryDenial) {
+  const std::string tokens = testing::WriteTestTokens(dir_.path());
+  Start({"--auth_tokens=" + tokens});
+  ClientOptions options;
+  options.address = server_->address();
+  options.max_attempts = 1;
+  v1::SaveToolRequest save;
+  v1::ToolRecord* record = save.mutable_record();
+  record->set_robot("r1");
+  record->set_tool("gun");
+  record->mutable_tcp()->set_z(100.0);
+
+  // Denials: no token, and a token below the role.
+  const absl::Status anonymous = Client(options).SaveTool(save).status();
+  EXPECT_EQ(anonymous.code(), absl::StatusCode::kUnauthenticated) << anonymous;
+  EXPECT_NE(anonymous.message().find("operator"), std::string::npos)
+      << anonymous;
+  options.token = "reader-token-0123456789";
+  const absl::Status reader = Client(options).SaveTool(save).status();
+  EXPECT_EQ(reader.code(), absl::StatusCode::kPermissionDenied) << reader;
+  EXPECT_NE(reader.message().find("operator"), std::string::npos) << reader;
+
+  // A name that would start a forged log line.
+  options.token = "admin-token-0123456789";
+  Client admin(options);
+  record->set_tool("gun\nE1216 12:00:00.000000 1 forged.cc:1] tool deleted");
+  const absl::Status forged = admin.SaveTool(save).status();
+  EXPECT_EQ(forged.code(), absl::StatusCode::kInvalidArgument) << forged;
+
+  // The database locked from outside: the remote error carries an id and
+  // neither the path nor SQL; the log has both under that id.
+  record->set_tool("gun");
+  ASSERT_TRUE(admin.SaveTool(save).ok());
+  const std::string db_path = (dir_.path() / "tools.db").string();
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(db_path.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  options.timeout = std::chrono::milliseconds(2000);
+  record->set_tool("torch");
+  const absl::Status locked = Client(options).SaveTool(save).status();
+  sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(db);
+  EXPECT_EQ(locked.code(), absl::StatusCode::kUnavailable) << locked;
+  EXPECT_EQ(locked.message().find(db_path), std::string::npos) << locked;
+  const std::string message(locked.message());
+  const size_t at = message.find("error id ");
+  ASSERT_NE(at, std::string::npos) << message;
+  const std::string id = message.substr(at + 9, message.find(';', at) - at - 9);
+  ASSERT_EQ(id.rfind("e-", 0), 0u) << message;
+
+  const std::string log = server_->log();
+  std::vector<std::string> lines = absl::StrSplit(log, '\n');
+  int denials = 0;
+  bool detailed = false;
+  for (const std::string& line : lines) {
+    EXPECT_NE(line.rfind("E1216", 0), 0u) << "a forged line: " << line;
+    if (line.find("denied SaveTool") != std::string::npos) ++denials;
+    if (line.find("error " + id) != std::string::npos) {
+      detailed = line.find(db_path) != std::string::npos;
+    }
+  }
+  // The name is in the log, escaped, on the line of its call.
+  EXPECT_NE(log.find("gun\\nE1216"), std::string::npos) << log;
+  EXPECT_EQ(denials, 2) << log;
+  EXPECT_TRUE(detailed) << "no line with error " << id << " and " << db_path
+                        << ":\n"
+                        << log;
+  ExpectStillServing("reader-token-0123456789");
 }
 
 // Two servers on one port split the calls between two databases.
