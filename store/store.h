@@ -51,8 +51,9 @@ class ScopedStoreDeadline {
 
   // How long a wait starting now may last: cap, or less when the deadline
   // in force leaves less (its remaining time less a margin for the answer
-  // to get back: a tenth, at least 50 ms, at most 200 ms); zero once it is
-  // that close.
+  // to get back: a tenth of what was left when the deadline was set, at
+  // least 50 ms, at most 200 ms; the same margin for every wait of the
+  // call); zero once it is that close.
   static std::chrono::milliseconds WaitBudget(std::chrono::milliseconds cap);
 
  private:

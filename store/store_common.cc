@@ -101,33 +101,45 @@ absl::Status AlreadyDeletedModel(const std::string& name, int64_t revision) {
 namespace tcpcal {
 namespace {
 
-thread_local std::chrono::system_clock::time_point store_deadline =
+// When the store's waits of the call in force must have ended: its
+// deadline less a margin for the answer to get back, fixed when the
+// deadline is set (so that two waits in a row, for the writer connection
+// and then for SQLite's lock, do not each take their margin from what the
+// other left and together overrun the deadline).
+thread_local std::chrono::system_clock::time_point store_wait_until =
     std::chrono::system_clock::time_point::max();
 
 }  // namespace
 
 ScopedStoreDeadline::ScopedStoreDeadline(
     std::chrono::system_clock::time_point deadline)
-    : previous_(store_deadline) {
-  store_deadline = deadline;
+    : previous_(store_wait_until) {
+  using std::chrono::milliseconds;
+  if (deadline == std::chrono::system_clock::time_point::max()) {
+    store_wait_until = deadline;
+    return;
+  }
+  // The answer needs time to get back: a tenth of what is left, at least
+  // 50 ms and at most 200 ms.
+  const auto remaining = std::chrono::duration_cast<milliseconds>(
+      deadline - std::chrono::system_clock::now());
+  const milliseconds margin =
+      std::clamp(remaining / 10, milliseconds(50), milliseconds(200));
+  store_wait_until = deadline - margin;
 }
 
-ScopedStoreDeadline::~ScopedStoreDeadline() { store_deadline = previous_; }
+ScopedStoreDeadline::~ScopedStoreDeadline() { store_wait_until = previous_; }
 
 std::chrono::milliseconds ScopedStoreDeadline::WaitBudget(
     std::chrono::milliseconds cap) {
   using std::chrono::milliseconds;
-  if (store_deadline == std::chrono::system_clock::time_point::max()) {
+  if (store_wait_until == std::chrono::system_clock::time_point::max()) {
     return cap;
   }
   const auto remaining = std::chrono::duration_cast<milliseconds>(
-      store_deadline - std::chrono::system_clock::now());
-  // The answer needs time to get back: a tenth of what is left, at least
-  // 50 ms and at most 200 ms.
-  const milliseconds margin =
-      std::clamp(remaining / 10, milliseconds(50), milliseconds(200));
-  if (remaining <= margin) return milliseconds(0);
-  return std::min(cap, remaining - margin);
+      store_wait_until - std::chrono::system_clock::now());
+  if (remaining <= milliseconds(0)) return milliseconds(0);
+  return std::min(cap, remaining);
 }
 
 }  // namespace tcpcal

@@ -912,6 +912,35 @@ TEST_F(SqliteStoreTest, OpenStoreRefusesOtherUrisAndCreatesNoFolders) {
   EXPECT_FALSE(fs::exists(dir_ / "y"));
 }
 
+// The waits of one call (for the writer connection, then for SQLite's
+// lock) share one end: the deadline less the margin taken when it was set,
+// however long the first wait took. (Each taking a tenth of what the other
+// left made a save overrun its deadline on a busy machine.)
+TEST(ScopedStoreDeadline, WaitsInARowEndBeforeTheDeadlinesMargin) {
+  using std::chrono::milliseconds;
+  EXPECT_EQ(ScopedStoreDeadline::WaitBudget(milliseconds(7)), milliseconds(7));
+  const auto deadline = std::chrono::system_clock::now() + milliseconds(2500);
+  ScopedStoreDeadline scoped(deadline);  // margin: a tenth, at most 200 ms
+  const auto end = deadline - milliseconds(200);
+  EXPECT_EQ(ScopedStoreDeadline::WaitBudget(milliseconds(7)), milliseconds(7));
+  auto before = std::chrono::system_clock::now();
+  milliseconds budget = ScopedStoreDeadline::WaitBudget(milliseconds(60000));
+  EXPECT_GT(budget, milliseconds(0));
+  EXPECT_LE(before + budget, end);
+  // A first wait that used most of it; the second ends at the same point.
+  std::this_thread::sleep_for(budget - milliseconds(1000));
+  before = std::chrono::system_clock::now();
+  budget = ScopedStoreDeadline::WaitBudget(milliseconds(60000));
+  EXPECT_LE(before + budget, end);
+  {
+    ScopedStoreDeadline passed(std::chrono::system_clock::now());
+    EXPECT_EQ(ScopedStoreDeadline::WaitBudget(milliseconds(60000)),
+              milliseconds(0));
+  }
+  before = std::chrono::system_clock::now();
+  EXPECT_LE(before + ScopedStoreDeadline::WaitBudget(milliseconds(60000)), end);
+}
+
 TEST_F(SqliteStoreTest, UnopenablePathsGiveClearErrors) {
   // A directory.
   absl::StatusOr<std::unique_ptr<SqliteStore>> dir =
