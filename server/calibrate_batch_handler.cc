@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -19,6 +20,7 @@
 #include "proto/result_util.h"
 #include "server/handler_util.h"
 #include "server/request_scan.h"
+#include "store/store.h"
 #include "tcpcal/v1/service.grpc.pb.h"  // SerializationTraits of messages
 
 namespace tcpcal {
@@ -40,14 +42,17 @@ class BatchReactor final
   static constexpr int kSlicePoses = 1024;
 
   // active_streams counts this stream until OnDone. budget: the server's.
+  // deadline: the stream's, which a save's waits for the store end before.
   BatchReactor(const Calibrator* calibrator, WorkPool* solver,
                std::atomic<int>* active_streams, MemoryBudget* budget,
-               const Caller& caller)
+               const Caller& caller,
+               std::chrono::system_clock::time_point deadline)
       : calibrator_(calibrator),
         solver_(solver),
         active_streams_(active_streams),
         budget_(budget),
-        caller_(caller) {
+        caller_(caller),
+        deadline_(deadline) {
     {
       std::lock_guard<std::mutex> lock(mu_);
       reading_ = true;
@@ -429,6 +434,7 @@ class BatchReactor final
     std::vector<v1::CalibrateResponse> responses;
     responses.reserve(end - begin);
     absl::Status unavailable;
+    ScopedStoreDeadline store_deadline(deadline_);
     for (int i = begin; i < end && !cancelled_.load(); ++i) {
       absl::Status save_status;
       responses.push_back(calibrator_->Handle(chunk.requests(i), &cancelled_,
@@ -494,6 +500,7 @@ class BatchReactor final
 
   MemoryBudget* const budget_;
   const Caller caller_;
+  const std::chrono::system_clock::time_point deadline_;
   // The reactor is deleted when gRPC is done with it (OnDone) and no idle
   // alarm holds it.
   std::atomic<int> refs_{1};
@@ -531,7 +538,7 @@ CalibrateBatchHandler::CalibrateBatch(grpc::CallbackServerContext* context,
                                   " CalibrateBatch streams; retry later")));
   }
   return new BatchReactor(calibrator_, solver_, &active_streams_, budget_,
-                          caller);
+                          caller, context->deadline());
 }
 
 }  // namespace tcpcal

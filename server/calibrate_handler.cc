@@ -1,6 +1,7 @@
 #include "server/calibrate_handler.h"
 
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <string>
 #include <utility>
@@ -13,6 +14,7 @@
 #include "server/handler_util.h"
 #include "server/request_scan.h"
 #include "server/save_policy.h"
+#include "store/store.h"
 #include "tcpcal/v1/service.grpc.pb.h"  // SerializationTraits of messages
 
 namespace tcpcal {
@@ -25,14 +27,17 @@ namespace {
 class CalibrateCall {
  public:
   // budget_bytes of budget are given back when the call is destroyed.
+  // deadline: the call's, which a save's waits for the store end before.
   CalibrateCall(const Calibrator* calibrator, const grpc::ByteBuffer* request,
                 grpc::ByteBuffer* response, const Caller& caller,
-                MemoryBudget* budget, int64_t budget_bytes)
+                MemoryBudget* budget, int64_t budget_bytes,
+                std::chrono::system_clock::time_point deadline)
       : calibrator_(calibrator),
         out_(response),
         caller_(caller),
         budget_(budget),
-        budget_bytes_(budget_bytes) {
+        budget_bytes_(budget_bytes),
+        deadline_(deadline) {
     grpc::ByteBuffer bytes = *request;  // shares the slices
     parsed_ = grpc::SerializationTraits<v1::CalibrateRequest>::Deserialize(
                   &bytes, &request_)
@@ -85,7 +90,12 @@ class CalibrateCall {
                           "cancelled before solve");
     }
     absl::Status save_status;
-    response_ = calibrator_->Handle(request_, cancelled, &save_status, caller_);
+    {
+      // A locked store answers UNAVAILABLE before the call's deadline.
+      ScopedStoreDeadline store_deadline(deadline_);
+      response_ =
+          calibrator_->Handle(request_, cancelled, &save_status, caller_);
+    }
     if (absl::IsUnavailable(save_status)) {
       // Asked to save and could not: a failed call the client may retry
       // (the request id makes it safe), not an answer without the save.
@@ -144,6 +154,7 @@ class CalibrateCall {
   const Caller caller_;
   MemoryBudget* const budget_;
   const int64_t budget_bytes_;
+  const std::chrono::system_clock::time_point deadline_;
   const Clock::time_point start_ = Clock::now();
   // The request is parsed onto an arena whose first block is part of the
   // call (an 8-pose request takes about 2 KiB): no allocation per field and
@@ -214,7 +225,8 @@ grpc::ServerUnaryReactor* CalibrateHandler::Calibrate(
     return reactor;
   }
   auto call = std::make_unique<CalibrateCall>(
-      calibrator_, request, response, caller, budget_, counts.EstimatedBytes());
+      calibrator_, request, response, caller, budget_, counts.EstimatedBytes(),
+      context->deadline());
   if (grpc::Status refused = call->Admit(); !refused.ok()) {
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
     call->Finish(refused, reactor);

@@ -110,6 +110,7 @@ v1::SaveOutcome SavePolicy::Apply(const v1::CalibrateRequest& request,
         saved.status(),
         absl::StrCat("save of ", ToolName(result.robot(), result.tool())));
     if (store_status != nullptr) *store_status = shown;
+    outcome.set_error_code(static_cast<int>(shown.code()));
     outcome.set_reason(
         absl::StrCat("not saved: tool library: ", shown.message()));
   }

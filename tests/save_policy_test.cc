@@ -202,6 +202,7 @@ TEST_F(SavePolicyTest, ARefusedResultIsNotSaved) {
   EXPECT_EQ(outcome.reason(),
             "not saved: RMS residual 0.05 mm over the limit 0.01 mm");
   EXPECT_FALSE(outcome.has_record());
+  EXPECT_EQ(outcome.error_code(), 0);  // refused by its limits, not failed
   EXPECT_EQ(store_->Get("r1", "gun").status().code(),
             absl::StatusCode::kNotFound);
 }
@@ -214,6 +215,7 @@ TEST_F(SavePolicyTest, TheStoresRefusalIsTheReason) {
   EXPECT_FALSE(outcome.saved());
   EXPECT_EQ(outcome.reason().rfind("not saved: tool library: ", 0), 0u)
       << outcome.reason();
+  EXPECT_NE(outcome.error_code(), 0);
 }
 
 }  // namespace

@@ -646,9 +646,10 @@ TEST_F(SecurityTest, ListToolsAndToolHistoryComeByPages) {
             grpc::StatusCode::INVALID_ARGUMENT);
 }
 
-// The database locked from outside: saves give UNAVAILABLE within their
-// deadline, with an error id and neither the path nor SQL; reads still
-// answer (they do not queue behind the saves).
+// The database locked from outside: saves (SaveTool, and Calibrate's on a
+// solver thread) give UNAVAILABLE within their deadline, with an error id
+// and neither the path nor SQL; reads still answer (they do not queue
+// behind the saves).
 TEST_F(SecurityTest, ALockedStoreIsUnavailableWithoutLeakingItsPath) {
   Start();
   {
@@ -675,6 +676,13 @@ TEST_F(SecurityTest, ALockedStoreIsUnavailableWithoutLeakingItsPath) {
       saves[i] = client.SaveTool(save).status();
     });
   }
+  // And a solve that saves, whose save waits on a solver thread.
+  absl::Status solve_and_save;
+  threads.emplace_back([&] {
+    v1::CalibrateRequest request = FourPoint("r1", "solved");
+    request.mutable_save()->set_save(true);
+    solve_and_save = client.Calibrate(request).status();
+  });
   // Reads answer meanwhile, from their own pool.
   for (int i = 0; i < 5; ++i) {
     absl::StatusOr<std::vector<v1::ToolRecord>> listed = client.ListTools();
@@ -684,6 +692,7 @@ TEST_F(SecurityTest, ALockedStoreIsUnavailableWithoutLeakingItsPath) {
   for (std::thread& t : threads) t.join();
   sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
   sqlite3_close(db);
+  saves.push_back(solve_and_save);
   for (const absl::Status& status : saves) {
     EXPECT_EQ(status.code(), absl::StatusCode::kUnavailable) << status;
     EXPECT_NE(status.message().find("error id e-"), std::string::npos)
