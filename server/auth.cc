@@ -162,22 +162,22 @@ absl::StatusOr<TokenTable> TokenTable::ReadFile(const std::string& path) {
   struct stat st;
   if (stat(path.c_str(), &st) != 0) {
     return absl::NotFoundError(
-        absl::StrCat("--auth_tokens ", path, ": ", std::strerror(errno)));
+        absl::StrCat("--auth-tokens ", path, ": ", std::strerror(errno)));
   }
   if (!S_ISREG(st.st_mode)) {
     return absl::InvalidArgumentError(
-        absl::StrCat("--auth_tokens ", path, ": not a regular file"));
+        absl::StrCat("--auth-tokens ", path, ": not a regular file"));
   }
   if ((st.st_mode & 077) != 0) {
     return absl::PermissionDeniedError(absl::StrFormat(
-        "--auth_tokens %s: mode %04o lets other users read or change the "
+        "--auth-tokens %s: mode %04o lets other users read or change the "
         "tokens; make it readable by its owner only: chmod 600 %s",
         path, st.st_mode & 07777, path));
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     return absl::PermissionDeniedError(
-        absl::StrCat("--auth_tokens ", path, ": cannot read it"));
+        absl::StrCat("--auth-tokens ", path, ": cannot read it"));
   }
   std::ostringstream text;
   text << in.rdbuf();

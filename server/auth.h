@@ -1,4 +1,4 @@
-// Who may call what: the bearer tokens of --auth_tokens, the role each of
+// Who may call what: the bearer tokens of --auth-tokens, the role each of
 // the service's RPCs needs, and the one check of a caller against it. No
 // gRPC here, so that another front end (the HTTP one) calls the same check
 // with its own request's header and peer certificate.

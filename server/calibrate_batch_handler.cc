@@ -343,7 +343,7 @@ class BatchReactor final
         error_ = grpc::Status(
             grpc::StatusCode::DEADLINE_EXCEEDED,
             absl::StrCat("the stream sent no message for ", timeout_s,
-                         " s (the server's --stream_idle_timeout_s) and was "
+                         " s (the server's --stream-idle-timeout-s) and was "
                          "ended to free its slot"));
         finished_ = true;
         final_status_ = error_;

@@ -42,14 +42,14 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(
       !config.tls_cert_file.empty() || !config.tls_key_file.empty();
   if (!config.tls_client_ca_file.empty() && !tls) {
     return absl::InvalidArgumentError(
-        "--tls_client_ca needs --tls_cert and --tls_key: client "
+        "--tls-client-ca needs --tls-cert and --tls-key: client "
         "certificates are verified only over TLS");
   }
   if (!tls) return grpc::InsecureServerCredentials();
   if (config.tls_cert_file.empty() || config.tls_key_file.empty()) {
     return absl::InvalidArgumentError(
-        "TLS needs both --tls_cert (the server's certificate chain) and "
-        "--tls_key (its private key)");
+        "TLS needs both --tls-cert (the server's certificate chain) and "
+        "--tls-key (its private key)");
   }
   absl::StatusOr<std::string> cert = ReadPem("tls_cert", config.tls_cert_file);
   if (!cert.ok()) return cert.status();
@@ -97,9 +97,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
         "refusing to serve ", config.listen,
         " without TLS: other machines could reach it, and tokens, tool "
         "data and saves would cross the network in the clear. Give "
-        "--tls_cert and --tls_key (and --tls_client_ca for client "
+        "--tls-cert and --tls-key (and --tls-client-ca for client "
         "certificates), listen on 127.0.0.1, or accept the risk with "
-        "--allow_insecure_remote"));
+        "--allow-insecure-remote"));
   }
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       Credentials(config);
@@ -199,7 +199,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
             << server->store_->Describe();
   if (!tls && !IsLoopbackListen(config.listen)) {
     LOG(WARNING) << "serving " << server->address_
-                 << " without TLS (--allow_insecure_remote): tokens and "
+                 << " without TLS (--allow-insecure-remote): tokens and "
                     "tool data cross the network in the clear";
   }
   return server;

@@ -135,7 +135,7 @@ class HostileTest : public ::testing::Test {
     ASSERT_TRUE(server_->started()) << server_->error();
   }
 
-  // The server still answers a real solve (with token, for --auth_tokens).
+  // The server still answers a real solve (with token, for --auth-tokens).
   void ExpectStillServing(const std::string& token = "") {
     ClientOptions options;
     options.address = server_->address();
@@ -263,7 +263,7 @@ TEST_F(HostileTest, AMillionEmptyPosesAreRefusedBeforeParsing) {
 
 // 64 streams that sent nothing held every stream slot indefinitely.
 TEST_F(HostileTest, IdleStreamsAreEndedAndFreeTheirSlots) {
-  Start({"--stream_idle_timeout_s=1"});
+  Start({"--stream-idle-timeout-s=1"});
   grpc::GenericStub stub(grpc::CreateChannel(
       server_->address(), grpc::InsecureChannelCredentials()));
   grpc::CompletionQueue cq;
@@ -358,7 +358,7 @@ TEST_F(HostileTest, HugeNotesAreRefusedAndTheListStaysSmall) {
 // every denial is logged; a name with a line break forges no log line.
 TEST_F(HostileTest, TheLogHasTheDetailsUnderTheErrorIdAndEveryDenial) {
   const std::string tokens = testing::WriteTestTokens(dir_.path());
-  Start({"--auth_tokens=" + tokens});
+  Start({"--auth-tokens=" + tokens});
   ClientOptions options;
   options.address = server_->address();
   options.max_attempts = 1;
@@ -456,12 +456,12 @@ TEST_F(HostileTest, StartUpRefusalsSayWhy) {
   };
   const std::vector<Refusal> refusals = {
       {"--listen=0.0.0.0:0 " + db, "without TLS"},
-      {"--listen=0.0.0.0:0 " + db, "--allow_insecure_remote"},
-      {"--listen=127.0.0.1:0 --auth_tokens=" + tokens + " " + db,
+      {"--listen=0.0.0.0:0 " + db, "--allow-insecure-remote"},
+      {"--listen=127.0.0.1:0 --auth-tokens=" + tokens + " " + db,
        "chmod 600 " + tokens},
-      {"--listen=127.0.0.1:0 --tls_client_ca=" + certs.ca + " " + db,
-       "--tls_client_ca needs --tls_cert"},
-      {"--listen=127.0.0.1:0 --tls_cert=" + certs.server_cert + " " + db,
+      {"--listen=127.0.0.1:0 --tls-client-ca=" + certs.ca + " " + db,
+       "--tls-client-ca needs --tls-cert"},
+      {"--listen=127.0.0.1:0 --tls-cert=" + certs.server_cert + " " + db,
        "TLS needs both"},
       {"--listen=127.0.0.1:0 --db=mysql://u@h/tools",
        "the only URIs tcpcal supports are postgresql://"},

@@ -484,7 +484,7 @@ TEST_F(SecurityTest, ANonLoopbackAddressWithoutTlsIsRefused) {
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_NE(refused.status().message().find("without TLS"), std::string::npos)
       << refused.status();
-  EXPECT_NE(refused.status().message().find("--allow_insecure_remote"),
+  EXPECT_NE(refused.status().message().find("--allow-insecure-remote"),
             std::string::npos);
   // Refused before anything else: no database was opened.
   EXPECT_FALSE(fs::exists(config_.db_path));
