@@ -18,9 +18,11 @@ using flags::Range;
 constexpr char kVersion[] = "tcpcal 0.1.0";
 
 constexpr char kExitStatus[] =
-    "exit status: 0 every problem OK, 1 some problem not OK (underdetermined, "
-    "invalid input, failed), 2 bad usage or a file refused as a whole, 3 the "
-    "server could not be reached or failed the call.";
+    "exit status: 0 every problem OK (and with --save every result saved), 1 "
+    "some problem not OK (underdetermined, invalid input, failed) or some "
+    "result not saved (over --max-rms or --max-residual), 2 bad usage or a "
+    "file refused as a whole, 3 the server could not be reached, failed the "
+    "call, or its tool library failed a save.";
 
 constexpr char kLibraryExitStatus[] =
     "exit status: 0 done, 1 no such %s or one the server refuses, 2 bad usage "
@@ -57,6 +59,42 @@ void AddFormat(CLI::App* app, bool* json, const std::string& help) {
 
 void AddServer(CLI::App* app, std::string* server, const std::string& help) {
   AddText(app, "--server", server, help)->type_name("HOST[:PORT]");
+}
+
+// --tls-ca, --tls-cert, --tls-key, --token-file (README, "Security").
+void AddConnection(CLI::App* app, ConnectionFlags* c,
+                   const std::string& group) {
+  AddText(app, "--tls-ca", &c->tls_ca,
+          "TLS: the CA certificates (PEM) the server's certificate must be "
+          "signed by; any of the --tls flags turns TLS on")
+      ->type_name("FILE")
+      ->default_str("the system's CAs with --tls-cert, else plaintext")
+      ->group(group);
+  AddText(app, "--tls-cert", &c->tls_cert,
+          "mutual TLS: this client's certificate (PEM, with --tls-key), for a "
+          "server that requires one")
+      ->type_name("FILE")
+      ->default_str("none")
+      ->group(group);
+  AddText(app, "--tls-key", &c->tls_key,
+          "mutual TLS: the private key of --tls-cert (PEM)")
+      ->type_name("FILE")
+      ->default_str("none")
+      ->group(group);
+  AddText(app, "--token-file", &c->token_file,
+          "the bearer token for a server with --auth-tokens: the file's "
+          "first line (keep it mode 600)")
+      ->type_name("FILE")
+      ->default_str("$TCPCAL_TOKEN when set, else none")
+      ->group(group);
+}
+
+std::optional<std::string> CheckConnection(const ConnectionFlags& c) {
+  if (c.tls_cert.empty() != c.tls_key.empty()) {
+    return "--tls-cert and --tls-key go together: a client certificate "
+           "needs its private key";
+  }
+  return std::nullopt;
 }
 
 bool IsUriTarget(const std::string& address) {
@@ -263,6 +301,7 @@ CommandLine::CommandLine()
       ->type_name("S")
       ->default_str("60 plus 10 ms per problem")
       ->group(server);
+  AddConnection(solve, &s.connection, server);
 
   AddFormat(solve, &s.json,
             "text: a table; json: the protobuf JSON of the batch response "
@@ -272,7 +311,7 @@ CommandLine::CommandLine()
       ->group("output");
   AddSwitch(solve, "--quiet", &s.quiet,
             "no progress and no save reports on stderr (a drift over the "
-            "limit is still reported)")
+            "limit and a result not saved are still reported)")
       ->group("output");
 
   // tools and models: the libraries of tcpcal-server.
@@ -289,6 +328,7 @@ CommandLine::CommandLine()
               "give up after S seconds")
         ->type_name("S")
         ->group("server");
+    AddConnection(app, &l.connection, "server");
     return app;
   };
   auto verb = [&](CLI::App* parent, const std::string& name,
@@ -403,6 +443,15 @@ std::optional<int> CommandLine::Parse(const std::vector<std::string>& args,
     if (std::optional<std::string> why = CheckSolve()) {
       return flags::UsageError(*app_->get_subcommand("solve"), *why, err);
     }
+  } else if (command_ != Command::kNone) {
+    if (std::optional<std::string> why = CheckConnection(library_.connection)) {
+      const bool tools = command_ == Command::kToolsList ||
+                         command_ == Command::kToolsShow ||
+                         command_ == Command::kToolsHistory ||
+                         command_ == Command::kToolsDelete;
+      return flags::UsageError(
+          *app_->get_subcommand(tools ? "tools" : "models"), *why, err);
+    }
   }
   return std::nullopt;
 }
@@ -419,6 +468,13 @@ std::optional<std::string> CommandLine::CheckSolve() const {
   if (s.server.empty() && (s.max_rms_mm > 0.0 || s.max_residual_mm > 0.0 ||
                            !s.note.empty() || s.timeout_s > 0.0)) {
     return "--max-rms, --max-residual, --note and --timeout need --server";
+  }
+  if (s.server.empty() && s.connection.any()) {
+    return "--tls-ca, --tls-cert, --tls-key and --token-file are for a "
+           "server: give --server";
+  }
+  if (std::optional<std::string> why = CheckConnection(s.connection)) {
+    return why;
   }
   if (!s.pin.empty() && !s.reference_tcp.empty()) {
     return "--pin and --reference-tcp are two different methods; give one";

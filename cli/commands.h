@@ -37,6 +37,21 @@ std::string WithDefaultPort(const std::string& address);
 enum class Loss { kDefault, kNone, kHuber, kCauchy, kSoftL1, kTukey };
 enum class Formulation { kDefault, kPivot, kPairwise };
 
+// How to reach a tcpcal-server that wants TLS or a bearer token (README,
+// "Security"). Files are PEM; the token comes from token_file (its first
+// line) or else from the environment variable TCPCAL_TOKEN.
+struct ConnectionFlags {
+  std::string tls_ca;
+  std::string tls_cert;
+  std::string tls_key;
+  std::string token_file;
+  // Whether any was given.
+  bool any() const {
+    return !tls_ca.empty() || !tls_cert.empty() || !tls_key.empty() ||
+           !token_file.empty();
+  }
+};
+
 struct SolveFlags {
   std::vector<std::string> files;
   // X,Y,Z (mm) and for reference_tcp and cad_tcp optionally SIGMA (mm);
@@ -62,6 +77,7 @@ struct SolveFlags {
   bool quiet = false;
   // Empty: solve in this process.
   std::string server;
+  ConnectionFlags connection;
   bool save = false;
   double max_rms_mm = 0.0;
   double max_residual_mm = 0.0;
@@ -75,6 +91,7 @@ struct SolveFlags {
 // tools and models: the library of tcpcal-server.
 struct LibraryFlags {
   std::string server = "127.0.0.1:50051";
+  ConnectionFlags connection;
   bool json = false;
   double timeout_s = 30.0;
   std::string note;

@@ -1,6 +1,10 @@
 #include "cli/remote.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <optional>
 #include <set>
 #include <string>
@@ -25,6 +29,12 @@ namespace {
 // otherwise (it names what was wrong).
 std::string CallError(const absl::Status& status, const std::string& address,
                       double timeout_s) {
+  // The server's own UNAVAILABLE (its tool library busy or down) carries
+  // an error id; it says what happened, not the transport.
+  if (status.code() == absl::StatusCode::kUnavailable &&
+      status.message().find("(error id ") != absl::string_view::npos) {
+    return std::string(status.message());
+  }
   switch (status.code()) {
     case absl::StatusCode::kUnavailable: {
       // HOST:PORT or [IPV6]:PORT (WithDefaultPort), several of them
@@ -52,7 +62,8 @@ std::string CallError(const absl::Status& status, const std::string& address,
           port,
           " (tcpcal-server --listen; its default 127.0.0.1:", kDefaultPort,
           " serves this machine only, 0.0.0.0:", port,
-          " serves others), that the host name is right, and that no firewall "
+          " with TLS serves others), that the host name is right, and that no "
+          "firewall "
           "blocks the port");
     }
     case absl::StatusCode::kDeadlineExceeded:
@@ -79,29 +90,71 @@ int Fail(const absl::Status& status, const LibraryFlags& flags,
              : kExitUnavailable;
 }
 
-Client MakeClient(const LibraryFlags& flags) {
+// The client's options for address with the TLS files and the token of
+// connection; an unreadable file, or a token file or TCPCAL_TOKEN that
+// holds no token, is an error naming it (exit 2, before any call).
+absl::StatusOr<ClientOptions> ConnectionOptions(
+    const std::string& address, const ConnectionFlags& connection) {
   ClientOptions options;
-  options.address = flags.server;
-  options.timeout = std::chrono::milliseconds(
+  options.address = address;
+  const std::pair<const char*, const std::string*> files[] = {
+      {"--tls-ca", &connection.tls_ca},
+      {"--tls-cert", &connection.tls_cert},
+      {"--tls-key", &connection.tls_key}};
+  for (const auto& [flag, path] : files) {
+    if (path->empty()) continue;
+    if (!std::ifstream(*path).good()) {
+      return absl::NotFoundError(absl::StrCat(flag, " ", *path,
+                                              ": cannot read the file (",
+                                              std::strerror(errno), ")"));
+    }
+  }
+  options.tls_ca_file = connection.tls_ca;
+  options.tls_cert_file = connection.tls_cert;
+  options.tls_key_file = connection.tls_key;
+  absl::StatusOr<std::string> token = ReadToken(connection.token_file);
+  if (!token.ok()) return token.status();
+  options.token = *std::move(token);
+  return options;
+}
+
+absl::StatusOr<Client> MakeClient(const LibraryFlags& flags) {
+  absl::StatusOr<ClientOptions> options =
+      ConnectionOptions(flags.server, flags.connection);
+  if (!options.ok()) return options.status();
+  options->timeout = std::chrono::milliseconds(
       static_cast<int64_t>(std::ceil(flags.timeout_s * 1000.0)));
-  return Client(options);
+  return Client(*std::move(options));
 }
 
 // The saves of a run on stderr, in problem order: every drift over the
-// limit (always, even with --quiet); for up to kSaveLines saves one line
-// each with the revision and drift or why it was not saved; for more, a
-// count and the ones not saved.
+// limit and every result not saved, with why (always, even with --quiet);
+// for up to kSaveLines saves one line each with the revision and drift; for
+// more, a count. Then, when some were not saved, how many.
 constexpr int kSaveLines = 10;
 
-void ReportSaves(const v1::BatchResponse& response,
-                 const std::vector<std::optional<v1::SaveOutcome>>& saves,
-                 bool quiet, std::ostream& err) {
-  int asked = 0, saved = 0;
+struct SaveSummary {
+  int asked = 0;
+  int not_saved = 0;
+  // Of those, the ones the tool library failed (error_code set): the
+  // server's failure, not the result's.
+  int failed = 0;
+};
+
+SaveSummary ReportSaves(
+    const v1::BatchResponse& response,
+    const std::vector<std::optional<v1::SaveOutcome>>& saves, bool quiet,
+    std::ostream& err) {
+  SaveSummary summary;
   for (const auto& save : saves) {
-    asked += save.has_value();
-    saved += save.has_value() && save->saved();
+    if (!save.has_value()) continue;
+    ++summary.asked;
+    if (!save->saved()) {
+      ++summary.not_saved;
+      summary.failed += save->error_code() != 0;
+    }
   }
-  const bool each = asked <= kSaveLines;
+  const bool each = summary.asked <= kSaveLines;
   for (size_t i = 0; i < saves.size(); ++i) {
     if (!saves[i]) continue;
     const v1::SaveOutcome& save = *saves[i];
@@ -114,26 +167,37 @@ void ReportSaves(const v1::BatchResponse& response,
           << Fixed(drift.limit_sigmas(), 1)
           << " sigma): a bent or crashed tool?\n";
     }
-    if (quiet) continue;
     if (!save.saved()) {
       err << "tcpcal: " << who << ": " << save.reason() << "\n";
-    } else if (each) {
+    } else if (each && !quiet) {
       err << "tcpcal: " << who << ": saved revision "
           << save.record().revision();
       if (drift.has_previous()) err << ", drift " << DriftText(drift);
       err << "\n";
     }
   }
-  if (!quiet && !each) {
-    err << "tcpcal: saved " << saved << " of " << asked << " results\n";
+  if (summary.not_saved > 0) {
+    err << "tcpcal solve: " << summary.not_saved << " of " << summary.asked
+        << (summary.asked == 1 ? " result" : " results") << " not saved";
+    if (summary.failed > 0) {
+      err << " (" << summary.failed
+          << " because the tool library failed: run again later; "
+             "--request-id makes that safe)";
+    }
+    err << "\n";
+  } else if (!quiet && !each) {
+    err << "tcpcal: saved " << summary.asked - summary.not_saved << " of "
+        << summary.asked << " results\n";
   }
+  return summary;
 }
 
 // Solves on tcpcal-server through one CalibrateBatch stream. Problems with
 // bad rows are answered here, as the local solve does; the others go to the
 // server and their results land at their problem's place.
-absl::Status SolveRemote(const SolveFlags& flags, const SolveInput& input,
-                         Progress& progress, v1::BatchResponse* response,
+absl::Status SolveRemote(const SolveFlags& flags, ClientOptions options,
+                         const SolveInput& input, Progress& progress,
+                         v1::BatchResponse* response, SaveSummary* saved,
                          std::ostream& err) {
   std::vector<v1::CalibrateRequest> requests;
   std::vector<int> slot;
@@ -158,9 +222,7 @@ absl::Status SolveRemote(const SolveFlags& flags, const SolveInput& input,
     slot.push_back(static_cast<int>(i));
   }
   if (requests.empty()) return absl::OkStatus();
-  ClientOptions options;
-  options.address = flags.server;
-  Client client(options);
+  Client client(std::move(options));
   StreamOptions stream;
   if (flags.timeout_s > 0.0) {
     stream.timeout = std::chrono::milliseconds(
@@ -181,7 +243,7 @@ absl::Status SolveRemote(const SolveFlags& flags, const SolveInput& input,
         progress.Update(++done, total);
       },
       stream);
-  if (flags.save) ReportSaves(*response, saves, flags.quiet, err);
+  if (flags.save) *saved = ReportSaves(*response, saves, flags.quiet, err);
   return status;
 }
 
@@ -209,20 +271,37 @@ int RunSolve(const SolveFlags& flags, std::ostream& out, std::ostream& err) {
   }
   v1::BatchResponse response;
   for (size_t i = 0; i < input.problems.size(); ++i) response.add_results();
+  absl::StatusOr<ClientOptions> options =
+      ConnectionOptions(flags.server, flags.connection);
+  if (!options.ok()) {
+    err << "tcpcal solve: " << options.status().message() << "\n";
+    return kExitRefused;
+  }
   Progress progress(err, !flags.quiet);
-  const absl::Status status =
-      SolveRemote(flags, input, progress, &response, err);
+  SaveSummary saved;
+  const absl::Status status = SolveRemote(flags, *std::move(options), input,
+                                          progress, &response, &saved, err);
   if (!status.ok()) {
     err << "tcpcal solve: " << CallError(status, flags.server, flags.timeout_s)
         << "\n";
     return kExitUnavailable;
   }
-  return PrintResults(flags, response, input.refused, out);
+  const int printed = PrintResults(flags, response, input.refused, out);
+  // A save that did not happen fails the run: the tool library still has
+  // the old TCP.
+  if (saved.failed > 0) return std::max(printed, kExitUnavailable);
+  if (saved.not_saved > 0) return std::max(printed, kExitNotOk);
+  return printed;
 }
 
 int RunModels(Command command, const LibraryFlags& flags, std::ostream& out,
               std::ostream& err) {
-  Client client = MakeClient(flags);
+  absl::StatusOr<Client> made = MakeClient(flags);
+  if (!made.ok()) {
+    err << "tcpcal models: " << made.status().message() << "\n";
+    return kExitRefused;
+  }
+  Client& client = *made;
   if (command == Command::kModelsList || command == Command::kModelsHistory) {
     absl::StatusOr<std::vector<v1::RobotModelRecord>> records =
         command == Command::kModelsList ? client.ListRobotModels()
@@ -269,7 +348,12 @@ int RunModels(Command command, const LibraryFlags& flags, std::ostream& out,
 
 int RunTools(Command command, const LibraryFlags& flags, std::ostream& out,
              std::ostream& err) {
-  Client client = MakeClient(flags);
+  absl::StatusOr<Client> made = MakeClient(flags);
+  if (!made.ok()) {
+    err << "tcpcal tools: " << made.status().message() << "\n";
+    return kExitRefused;
+  }
+  Client& client = *made;
   if (command == Command::kToolsList) {
     absl::StatusOr<std::vector<v1::ToolRecord>> tools =
         client.ListTools(flags.robot);

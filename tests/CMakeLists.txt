@@ -105,6 +105,7 @@ tcpcal_add_test(server_test DATASETS SOURCES server_test.cc
 # test with openssl).
 tcpcal_add_test(security_test DATASETS SOURCES security_test.cc
   LIBS tcpcal::service tcpcal::client tcpcal::testing SQLite::SQLite3)
+add_dependencies(security_test tcpcal)
 
 # The issue's hostile requests against tcpcal-server as a process with its
 # default flags: statuses, messages, the server staying up, peak memory.

@@ -19,10 +19,13 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "client/client.h"
+#include "google/protobuf/util/json_util.h"
 #include "server/auth.h"
 #include "server/handler_util.h"
 #include "server/server.h"
+#include "tests/support/command.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_certs.h"
 
@@ -705,6 +708,178 @@ TEST_F(SecurityTest, ALockedStoreIsUnavailableWithoutLeakingItsPath) {
   v1::SaveToolRequest save;
   *save.mutable_record() = Record("r1", "after");
   EXPECT_TRUE(Client(Options()).SaveTool(save).ok());
+}
+
+// ------------------------------------------------------------ the CLI
+
+// tcpcal with args, TCPCAL_TOKEN set to token when it is not empty.
+testing::CommandRun Tcpcal(const std::string& args,
+                           const std::string& token = "") {
+  const std::string cli = std::string("'") + TCPCAL_CLI + "' " + args;
+  if (token.empty())
+    return testing::RunCommand("/usr/bin/env", "-u TCPCAL_TOKEN " + cli);
+  return testing::RunCommand("/usr/bin/env",
+                             "TCPCAL_TOKEN=" + token + " " + cli);
+}
+
+// A file holding token, mode 600.
+std::string TokenFile(const fs::path& dir, const std::string& name,
+                      const std::string& token) {
+  const fs::path path = dir / name;
+  std::ofstream(path) << token << "\n";
+  chmod(path.c_str(), 0600);
+  return path.string();
+}
+
+// tcpcal against a server with mutual TLS and tokens: --tls-ca, --tls-cert,
+// --tls-key, --token-file and TCPCAL_TOKEN; the server's refusals and the
+// CLI's own (exit 2 before any call).
+TEST_F(SecurityTest, TheCliTalksTlsAndSendsItsToken) {
+  config_.tls_cert_file = certs_.server_cert;
+  config_.tls_key_file = certs_.server_key;
+  config_.tls_client_ca_file = certs_.ca;
+  config_.auth_tokens_file = tokens_;
+  Start();
+  const std::string server = " --server " + server_->address();
+  const std::string tls = " --tls-ca '" + certs_.ca + "' --tls-cert '" +
+                          certs_.client_cert + "' --tls-key '" +
+                          certs_.client_key + "'";
+  const std::string log = "'" + (kDatasets / "four_point.csv").string() + "'";
+  const std::string operator_file =
+      TokenFile(dir_.path(), "operator.token", kOperator);
+
+  // Plaintext against TLS: no answer.
+  testing::CommandRun run = Tcpcal("tools list" + server, kReader);
+  EXPECT_EQ(run.code, 3) << run.err;
+  // TLS without a client certificate under mutual TLS: no answer either.
+  run =
+      Tcpcal("tools list" + server + " --tls-ca '" + certs_.ca + "'", kReader);
+  EXPECT_EQ(run.code, 3) << run.err;
+  // Certificates without a token: the server names the role needed.
+  run = Tcpcal("tools list" + server + tls);
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_NE(run.err.find("needs a bearer token of role reader"),
+            std::string::npos)
+      << run.err;
+  // TCPCAL_TOKEN of a reader: reads, and solves without saving.
+  run = Tcpcal("tools list" + server + tls, kReader);
+  EXPECT_EQ(run.code, 0) << run.err;
+  EXPECT_EQ(run.out, "no tools in the library\n");
+  run = Tcpcal("solve --quiet " + log + server + tls, kReader);
+  EXPECT_EQ(run.code, 0) << run.err;
+  // ... but not a save: the role needed, named.
+  run = Tcpcal("solve --quiet --save " + log + server + tls, kReader);
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_NE(run.err.find("needs role operator"), std::string::npos) << run.err;
+  // --token-file of an operator saves, and wins over TCPCAL_TOKEN.
+  run = Tcpcal("solve --save " + log + server + tls + " --token-file '" +
+                   operator_file + "'",
+               kReader);
+  EXPECT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.err.find("saved revision 1"), std::string::npos) << run.err;
+  run = Tcpcal("tools list --format json" + server + tls, kReader);
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::ListToolsResponse listed;
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(run.out, &listed).ok())
+      << run.out;
+  ASSERT_EQ(listed.tools_size(), 1);
+  EXPECT_EQ(listed.tools(0).saved_by(), "cell operator");
+  // Deleting needs admin.
+  run = Tcpcal("tools delete " + listed.tools(0).robot() + " " +
+               listed.tools(0).tool() + server + tls + " --token-file '" +
+               operator_file + "'");
+  EXPECT_NE(run.code, 0);
+  EXPECT_NE(run.err.find("needs role admin"), std::string::npos) << run.err;
+
+  // The CLI's own refusals, before any call: exit 2, naming the flag.
+  const std::vector<std::pair<std::string, std::string>> refusals = {
+      {"tools list" + server + " --tls-cert '" + certs_.client_cert + "'",
+       "--tls-cert and --tls-key go together"},
+      {"tools list" + server + tls + " --token-file " +
+           (dir_.path() / "absent").string(),
+       "--token-file " + (dir_.path() / "absent").string()},
+      {"tools list" + server + " --tls-ca " +
+           (dir_.path() / "absent.pem").string(),
+       "--tls-ca " + (dir_.path() / "absent.pem").string()},
+      {"solve " + log + " --token-file '" + operator_file + "'",
+       "give --server"},
+  };
+  for (const auto& [args, message] : refusals) {
+    run = Tcpcal(args, kReader);
+    EXPECT_EQ(run.code, 2) << args << "\n" << run.err;
+    EXPECT_NE(run.err.find(message), std::string::npos) << args << "\n"
+                                                        << run.err;
+  }
+  // A token file that holds no token.
+  const std::string empty = TokenFile(dir_.path(), "empty.token", "");
+  run = Tcpcal("tools list" + server + tls + " --token-file '" + empty + "'");
+  EXPECT_EQ(run.code, 2) << run.err;
+  EXPECT_NE(run.err.find("empty"), std::string::npos) << run.err;
+}
+
+// solve --save exits non-zero when a save did not happen, and says which:
+// 1 for a result refused by --max-rms, 3 for a save the library failed.
+TEST_F(SecurityTest, SolveSaveFailsWhenASaveDidNotHappen) {
+  Start();
+  const std::string server = " --server " + server_->address();
+  const std::string log = "'" + (kDatasets / "four_point.csv").string() + "'";
+  testing::CommandRun run =
+      Tcpcal("solve --quiet --save --max-rms 0.000001 " + log + server);
+  EXPECT_EQ(run.code, 1) << run.err;
+  EXPECT_NE(run.err.find("not saved: RMS residual"), std::string::npos)
+      << run.err;
+  EXPECT_NE(run.err.find("1 of 1 result not saved"), std::string::npos)
+      << run.err;
+  run = Tcpcal("solve --quiet --save " + log + server);
+  EXPECT_EQ(run.code, 0) << run.err;
+
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(config_.db_path.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  run = Tcpcal("solve --quiet --save --timeout 3 " + log + server);
+  sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+  sqlite3_close(db);
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_NE(run.err.find("error id e-"), std::string::npos) << run.err;
+  EXPECT_EQ(run.err.find(config_.db_path), std::string::npos) << run.err;
+}
+
+// tools list and tools history follow the pages: more tools than a page.
+TEST_F(SecurityTest, TheCliFollowsThePages) {
+  Start();
+  Client client(Options());
+  constexpr int kTools = 230;  // a page is 100
+  for (int i = 0; i < kTools; ++i) {
+    v1::SaveToolRequest save;
+    *save.mutable_record() = Record("r1", absl::StrFormat("t%03d", i));
+    ASSERT_TRUE(client.SaveTool(save).ok());
+  }
+  for (int i = 0; i < 120; ++i) {
+    v1::SaveToolRequest save;
+    *save.mutable_record() = Record("r1", "t000", 1.0 + 1e-3 * i);
+    ASSERT_TRUE(client.SaveTool(save).ok());
+  }
+  const std::string server = " --server " + server_->address();
+  testing::CommandRun run = Tcpcal("tools list --format json" + server);
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::ListToolsResponse listed;
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(run.out, &listed).ok());
+  ASSERT_EQ(listed.tools_size(), kTools);
+  EXPECT_EQ(listed.tools(kTools - 1).tool(), "t229");
+  EXPECT_TRUE(listed.next_page_token().empty());
+  run = Tcpcal("tools list" + server);
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.out.find("t229"), std::string::npos);
+  run = Tcpcal("tools history --format json r1 t000" + server);
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::ToolHistoryResponse history;
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(run.out, &history).ok());
+  ASSERT_EQ(history.records_size(), 121);
+  EXPECT_EQ(history.records(120).revision(), 121);
 }
 
 }  // namespace
