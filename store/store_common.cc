@@ -1,9 +1,11 @@
 #include "store/store_common.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "store/store.h"
 
 namespace tcpcal {
 namespace store_internal {
@@ -94,4 +96,50 @@ absl::Status AlreadyDeletedModel(const std::string& name, int64_t revision) {
 }
 
 }  // namespace store_internal
+}  // namespace tcpcal
+
+namespace tcpcal {
+namespace {
+
+// When the store's waits of the call in force must have ended: its
+// deadline less a margin for the answer to get back, fixed when the
+// deadline is set (so that two waits in a row, for the writer connection
+// and then for SQLite's lock, do not each take their margin from what the
+// other left and together overrun the deadline).
+thread_local std::chrono::system_clock::time_point store_wait_until =
+    std::chrono::system_clock::time_point::max();
+
+}  // namespace
+
+ScopedStoreDeadline::ScopedStoreDeadline(
+    std::chrono::system_clock::time_point deadline)
+    : previous_(store_wait_until) {
+  using std::chrono::milliseconds;
+  if (deadline == std::chrono::system_clock::time_point::max()) {
+    store_wait_until = deadline;
+    return;
+  }
+  // The answer needs time to get back: a tenth of what is left, at least
+  // 50 ms and at most 200 ms.
+  const auto remaining = std::chrono::duration_cast<milliseconds>(
+      deadline - std::chrono::system_clock::now());
+  const milliseconds margin =
+      std::clamp(remaining / 10, milliseconds(50), milliseconds(200));
+  store_wait_until = deadline - margin;
+}
+
+ScopedStoreDeadline::~ScopedStoreDeadline() { store_wait_until = previous_; }
+
+std::chrono::milliseconds ScopedStoreDeadline::WaitBudget(
+    std::chrono::milliseconds cap) {
+  using std::chrono::milliseconds;
+  if (store_wait_until == std::chrono::system_clock::time_point::max()) {
+    return cap;
+  }
+  const auto remaining = std::chrono::duration_cast<milliseconds>(
+      store_wait_until - std::chrono::system_clock::now());
+  if (remaining <= milliseconds(0)) return milliseconds(0);
+  return std::min(cap, remaining);
+}
+
 }  // namespace tcpcal

@@ -71,8 +71,12 @@ absl::StatusOr<std::unique_ptr<LoadServer>> LoadServer::Start(
   }
   testing::ServerProcessOptions options;
   options.cancelled = Interrupted;
+  // Echo is off unless asked for; the comparisons need it (a flag in
+  // --server-flags still overrides it).
+  std::vector<std::string> with_echo = {"--echo"};
+  with_echo.insert(with_echo.end(), flags.begin(), flags.end());
   server->process_ = std::make_unique<testing::ServerProcess>(
-      binary, server->dir_->path(), flags, options);
+      binary, server->dir_->path(), with_echo, options);
   testing::ServerProcess& process = *server->process_;
   if (!process.started()) {
     process.Stop();
