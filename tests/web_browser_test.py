@@ -178,8 +178,14 @@ class PageTest(unittest.TestCase):
     def setUpClass(cls):
         cls.folder = tempfile.mkdtemp(prefix="tcpcal_web_test_")
         cls.server = Server(cls.folder, "fleet")
-        cls.fill_library()
-        cls.driver = start_browser(cls.folder)
+        try:
+            cls.fill_library()
+            cls.driver = start_browser(cls.folder)
+        except BaseException:
+            # tearDownClass does not run after a failed setUpClass.
+            cls.server.stop()
+            shutil.rmtree(cls.folder, ignore_errors=True)
+            raise
         cls.page = cls.server.url + "?poll_ms=%d" % POLL_MS
 
     @classmethod
@@ -270,6 +276,16 @@ class PageTest(unittest.TestCase):
         # The sort is part of the address, for a ticket.
         self.assertIn("sort=rms", d.current_url)
         screenshot(d, "web-fleet.png")
+        # The summary's count of drifted tools is a button: the table keeps
+        # only the tools that need attention, and the address says so.
+        d.find_element("css selector",
+                       "#fleet-summary button.attention.bad").click()
+        wait_for(d, lambda d: "attention=1" in d.current_url,
+                 "the attention filter")
+        shown = rows(d)
+        self.assertIn(("r2", "spindle"), shown)
+        self.assertLess(len(shown), len(expected))
+        self.assertTrue(d.find_element("id", "filter-attention").is_selected())
 
     def test_2_a_tool_draws_its_history_and_residuals(self):
         d = self.driver
@@ -386,6 +402,11 @@ class FleetSpeedTest(unittest.TestCase):
             server.cli("solve", "--save", path)
             driver = start_browser(folder)
             url = server.url + "?poll_ms=60000"
+            # One load first, unmeasured: a new browser profile's first page
+            # also loads the fonts, which no later page does.
+            driver.get(url)
+            wait_for(driver, lambda d: d.execute_script(
+                "return window.tcpcalFleetDrawn || null"), "the first load")
             runs = []
             for _ in range(3):
                 driver.get("about:blank")
@@ -394,19 +415,41 @@ class FleetSpeedTest(unittest.TestCase):
                     driver, lambda d: d.execute_script(
                         "return window.tcpcalFleetDrawn || null"),
                     "the %d-tool table" % ARGS.fleet_size)
-                self.assertEqual(drawn["rows"], ARGS.fleet_size)
+                first_rows = min(200, ARGS.fleet_size)
+                self.assertEqual(drawn["rows"], first_rows)
+                self.assertEqual(len(rows(driver)), first_rows)
+                if first_rows < ARGS.fleet_size:
+                    self.assertIn("The first 200 of %d tools" % ARGS.fleet_size,
+                                  driver.find_element("id", "more").text)
+                self.assertIn("%d tools on" % ARGS.fleet_size,
+                              driver.find_element("id", "fleet-summary").text)
                 paint = driver.execute_script(
                     "const p = {}; for (const e of performance"
                     ".getEntriesByType('paint')) p[e.name] = e.startTime;"
                     "return p;")
+                # Then every row: "Show all", until the last one is painted.
+                start = driver.execute_script(
+                    "window.allPainted = null;"
+                    "const t = performance.now();"
+                    "document.getElementById('show-all').click();"
+                    "requestAnimationFrame(() => setTimeout(() =>"
+                    " window.allPainted = performance.now() - t, 0));"
+                    "return t;") if first_rows < ARGS.fleet_size else None
+                every = wait_for(driver, lambda d: d.execute_script(
+                    "return window.allPainted"), "every row") if start else 0
+                self.assertEqual(len(rows(driver)), ARGS.fleet_size)
                 runs.append((paint.get("first-contentful-paint", float("nan")),
-                             drawn["ms"]))
-            print("%d-tool fleet, 3 loads: first contentful paint %s ms; "
-                  "table drawn (first paint of the fleet) %s ms; median %.0f ms"
-                  % (ARGS.fleet_size,
-                     ", ".join("%.0f" % r[0] for r in runs),
-                     ", ".join("%.0f" % r[1] for r in runs),
-                     statistics.median(r[1] for r in runs)), flush=True)
+                             drawn["fetchedMs"], drawn["ms"], every))
+            column = lambda i: ", ".join("%.0f" % r[i] for r in runs)
+            print("%d-tool fleet, 3 loads after a first one, ms from "
+                  "navigation (load average %.1f): first "
+                  "contentful paint %s; list fetched %s; the fleet painted "
+                  "(summary, first 200 rows) %s, median %.0f; then all %d "
+                  "rows painted in %s more"
+                  % (ARGS.fleet_size, os.getloadavg()[0], column(0), column(1),
+                     column(2),
+                     statistics.median(r[2] for r in runs), ARGS.fleet_size,
+                     column(3)), flush=True)
         finally:
             if driver:
                 driver.quit()

@@ -18,6 +18,8 @@
         value : 3000;
   })();
   const TOKEN_KEY = 'tcpcal.token';
+  // Rows of the fleet's table drawn at first, and added per "Show more".
+  const PAGE_ROWS = 200;
 
   const state = {
     token: sessionStorage.getItem(TOKEN_KEY) || '',
@@ -30,6 +32,8 @@
     again: false,       // another was asked for meanwhile
     fleet: null,        // {tools: [...], text}
     fleetDrawn: false,  // the first table drawn (performance mark)
+    fleetFetched: 0,    // performance.now() when its list first arrived
+    limit: 0,           // rows of the fleet's table shown
     tool: null,         // {records: [...], text}
   };
 
@@ -251,6 +255,7 @@
       document.title = `tcpcal · ${state.route.robot}/${state.route.tool}`;
       view.innerHTML = '<p class="loading">Loading the tool’s history…</p>';
     } else {
+      state.limit = PAGE_ROWS;
       crumbs([{text: 'Fleet'}]);
       document.title = 'tcpcal · fleet';
       buildFleetView(view);
@@ -439,7 +444,18 @@
           </th>`).join('')}</tr></thead>
         <tbody id="fleet-rows"></tbody>
       </table>
-      </div>`;
+      </div>
+      <p class="more" id="more" hidden><span id="more-text"></span>
+        <button type="button" id="show-more"></button>
+        <button type="button" id="show-all"></button></p>`;
+    $('show-more').addEventListener('click', () => {
+      state.limit += PAGE_ROWS;
+      drawFleet();
+    });
+    $('show-all').addEventListener('click', () => {
+      state.limit = Infinity;
+      drawFleet();
+    });
     view.querySelector('#filters').addEventListener('submit',
         (event) => event.preventDefault());
     for (const [id, key] of [['filter-robot', 'robot'], ['filter-tool', 'tool']]) {
@@ -467,6 +483,7 @@
 
   async function refreshFleet(generation) {
     const {items, text} = await getAll('/api/v1/tools', 'tools');
+    if (!state.fleetFetched) state.fleetFetched = performance.now();
     if (generation !== state.generation) return;
     clearError();
     // Drawn again only when the answer changed: typing and scrolling are
@@ -528,7 +545,11 @@
       return order * r.dir || (a.robot < b.robot ? -1 : a.robot > b.robot ? 1 :
           a.tool < b.tool ? -1 : a.tool > b.tool ? 1 : 0);
     });
-    body.innerHTML = shown.length ? shown.map(fleetRow).join('') :
+    // A large fleet's first paint comes from its first rows; the others
+    // are a click away (a 1,000-row table takes seconds to lay out in a
+    // busy browser).
+    const visible = shown.slice(0, state.limit);
+    body.innerHTML = shown.length ? visible.map(fleetRow).join('') :
         `<tr class="empty"><td colspan="${COLUMNS.length}">${tools.length ?
             'No tool matches the filters.' :
             'The tool library is empty: save a calibration with ' +
@@ -544,21 +565,49 @@
         `<option value="${esc(name)}"></option>`).join('');
     $('shown').textContent = shown.length === tools.length ?
         `${tools.length} tools` : `${shown.length} of ${tools.length} tools`;
+    const more = $('more');
+    more.hidden = visible.length === shown.length;
+    $('more-text').textContent =
+        `The first ${visible.length} of ${shown.length} tools in this order.`;
+    $('show-more').textContent = `Show ${Math.min(PAGE_ROWS,
+        shown.length - visible.length)} more`;
+    $('show-all').textContent = `Show all ${shown.length}`;
     const drifted = tools.filter((t) => (t.drift || {}).exceeds_limit).length;
     const withOutliers = tools.filter((t) => outliers(t) > 0).length;
+    // The counts that need attention are buttons: they filter the table
+    // down to those tools.
+    const attention = (count, cls, text) => count ?
+        `<button type="button" class="card ${cls} attention" ` +
+        `title="Show only the tools that need attention"><b>${count}</b> ` +
+        `${text}</button>` :
+        `<div class="card good"><b>0</b> ${text}</div>`;
     $('fleet-summary').innerHTML =
         `<div class="card"><b>${tools.length}</b> tools on ` +
         `<b>${robots.length}</b> robots</div>` +
-        `<div class="card ${drifted ? 'bad' : 'good'}"><b>${drifted}</b> ` +
-        'drifted over the limit at their last calibration</div>' +
-        `<div class="card ${withOutliers ? 'warn' : 'good'}"><b>` +
-        `${withOutliers}</b> with outliers in their last calibration</div>`;
+        attention(drifted, 'bad',
+            'drifted over the limit at their last calibration') +
+        attention(withOutliers, 'warn',
+            'with outliers in their last calibration');
+    for (const button of $('fleet-summary').querySelectorAll('.attention')) {
+      button.addEventListener('click', () => {
+        state.route.attention = true;
+        $('filter-attention').checked = true;
+        saveFleetRoute();
+        drawFleet();
+      });
+    }
     document.title = `tcpcal · fleet (${tools.length} tools)`;
     if (!state.fleetDrawn) {
       state.fleetDrawn = true;
-      // For the browser test's measurement of the first paint.
-      performance.mark('tcpcal-fleet-drawn');
-      window.tcpcalFleetDrawn = {ms: performance.now(), rows: shown.length};
+      // For the browser test's measurement of the first paint: the table's
+      // DOM is in; the frame after the next one has painted it.
+      const drawn = performance.now();
+      requestAnimationFrame(() => setTimeout(() => {
+        performance.mark('tcpcal-fleet-painted');
+        window.tcpcalFleetDrawn = {ms: performance.now(), domMs: drawn,
+                                   fetchedMs: state.fleetFetched,
+                                   rows: visible.length};
+      }, 0));
     }
   }
 
