@@ -141,6 +141,17 @@ void SecurityHeaders(httplib::Response& res) {
   res.set_header("X-Frame-Options", "DENY");
 }
 
+// A plain server, or a TLS one with config's certificate and key (and,
+// for mutual TLS, the client CAs whose certificates it requires and
+// verifies). A TLS server whose files do not load is not is_valid().
+std::unique_ptr<httplib::Server> MakeServer(const HttpConfig& config) {
+  if (config.tls_cert_file.empty()) return std::make_unique<httplib::Server>();
+  return std::make_unique<httplib::SSLServer>(
+      config.tls_cert_file.c_str(), config.tls_key_file.c_str(),
+      config.tls_client_ca_file.empty() ? nullptr
+                                        : config.tls_client_ca_file.c_str());
+}
+
 }  // namespace
 
 class HttpServer::Impl {
@@ -149,7 +160,8 @@ class HttpServer::Impl {
        metrics::Registry* registry)
       : config_(config),
         stub_(v1::CalibrationService::NewStub(channel)),
-        registry_(registry) {
+        registry_(registry),
+        server_(MakeServer(config)) {
     for (int h = 0; h < kHandlerCount; ++h) {
       for (int s = 0; s <= kCountedStatusCount; ++s) {
         requests_[h][s] = registry_->AddCounter(
@@ -163,34 +175,34 @@ class HttpServer::Impl {
             /*hide_when_zero=*/true);
       }
     }
-    server_.new_task_queue = [this] {
+    server_->new_task_queue = [this] {
       return new BoundedTaskQueue(config_.threads,
                                   config_.max_queued_connections);
     };
     // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, which
     // would let a second server bind the same port beside this one.
-    server_.set_socket_options([](socket_t sock) {
+    server_->set_socket_options([](socket_t sock) {
       int yes = 1;
       setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
     });
-    server_.set_tcp_nodelay(true);
-    server_.set_read_timeout(config_.io_timeout);
-    server_.set_write_timeout(config_.io_timeout);
-    server_.set_keep_alive_timeout(config_.keep_alive_timeout.count());
-    server_.set_keep_alive_max_count(100);
-    server_.set_payload_max_length(config_.max_request_bytes);
+    server_->set_tcp_nodelay(true);
+    server_->set_read_timeout(config_.io_timeout);
+    server_->set_write_timeout(config_.io_timeout);
+    server_->set_keep_alive_timeout(config_.keep_alive_timeout.count());
+    server_->set_keep_alive_max_count(100);
+    server_->set_payload_max_length(config_.max_request_bytes);
 
     const std::string any = R"([\s\S]*)";
-    server_.Get("/metrics",
-                [this](const httplib::Request& req, httplib::Response& res) {
-                  Metrics(req, res);
-                });
-    server_.Get("/api" + any,
-                [this](const httplib::Request& req, httplib::Response& res) {
-                  Api(req, res);
-                });
-    server_.Get("/" + any, [this](const httplib::Request& req,
-                                  httplib::Response& res) { Page(req, res); });
+    server_->Get("/metrics",
+                 [this](const httplib::Request& req, httplib::Response& res) {
+                   Metrics(req, res);
+                 });
+    server_->Get("/api" + any,
+                 [this](const httplib::Request& req, httplib::Response& res) {
+                   Api(req, res);
+                 });
+    server_->Get("/" + any, [this](const httplib::Request& req,
+                                   httplib::Response& res) { Page(req, res); });
     const auto read_only = [](const httplib::Request& req,
                               httplib::Response& res) {
       res.set_header("Allow", "GET, HEAD");
@@ -201,15 +213,15 @@ class HttpServer::Impl {
                                       "change the tool library over gRPC "
                                       "(tcpcal tools ...)")));
     };
-    server_.Post("/" + any, read_only);
-    server_.Put("/" + any, read_only);
-    server_.Patch("/" + any, read_only);
-    server_.Delete("/" + any, read_only);
-    server_.Options("/" + any, read_only);
+    server_->Post("/" + any, read_only);
+    server_->Put("/" + any, read_only);
+    server_->Patch("/" + any, read_only);
+    server_->Delete("/" + any, read_only);
+    server_->Options("/" + any, read_only);
     // httplib's own answers (no route, a malformed request, a body over
     // the limit) get a body saying what happened; answers with a body of
     // ours are left alone.
-    server_.set_error_handler(httplib::Server::HandlerWithResponse(
+    server_->set_error_handler(httplib::Server::HandlerWithResponse(
         [](const httplib::Request& req, httplib::Response& res) {
           if (!res.body.empty() || res.has_header("Content-Type"))
             return httplib::Server::HandlerResponse::Unhandled;
@@ -221,9 +233,9 @@ class HttpServer::Impl {
                                           req.method, " ", req.path)));
           return httplib::Server::HandlerResponse::Handled;
         }));
-    server_.set_exception_handler([](const httplib::Request& req,
-                                     httplib::Response& res,
-                                     std::exception_ptr exception) {
+    server_->set_exception_handler([](const httplib::Request& req,
+                                      httplib::Response& res,
+                                      std::exception_ptr exception) {
       std::string what = "unknown exception";
       try {
         std::rethrow_exception(exception);
@@ -236,13 +248,13 @@ class HttpServer::Impl {
             grpc::Status(grpc::StatusCode::INTERNAL,
                          "internal error; the server's log has the details"));
     });
-    server_.set_logger(
+    server_->set_logger(
         [this](const httplib::Request& req, const httplib::Response& res) {
           Count(req, res);
         });
   }
 
-  httplib::Server& server() { return server_; }
+  httplib::Server& server() { return *server_; }
 
  private:
   // The one place where a request's credentials are checked: OK, or the
@@ -457,7 +469,8 @@ class HttpServer::Impl {
   const std::unique_ptr<v1::CalibrationService::Stub> stub_;
   metrics::Registry* const registry_;
   metrics::Counter* requests_[kHandlerCount][kCountedStatusCount + 1];
-  httplib::Server server_;
+  // An httplib::SSLServer when config_ has a certificate.
+  const std::unique_ptr<httplib::Server> server_;
 };
 
 bool IsLoopbackHost(const std::string& host) {
@@ -528,13 +541,25 @@ absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
       !bad.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("--http: ", bad.message()));
   }
-  if (!IsLoopbackHost(host)) {
+  const bool tls = !config.tls_cert_file.empty();
+  if (tls == config.tls_key_file.empty()) {
+    return absl::InvalidArgumentError(
+        "--http over TLS needs both a certificate and its private key "
+        "(--tls_cert and --tls_key)");
+  }
+  if (!tls && !config.tls_client_ca_file.empty()) {
+    return absl::InvalidArgumentError(
+        "--http: client certificates (--tls_client_ca) need TLS "
+        "(--tls_cert and --tls_key)");
+  }
+  if (!IsLoopbackHost(host) && !tls && !config.allow_insecure_remote) {
     return absl::InvalidArgumentError(absl::StrCat(
         "--http ", config.listen,
-        ": not a loopback address. The tool library's page and API are "
-        "served to other machines only over TLS, which this server does "
-        "not offer yet; serve 127.0.0.1 and reach it through an SSH tunnel "
-        "or a TLS-terminating proxy"));
+        ": not a loopback address, and no TLS. Tokens and the tool library "
+        "would cross the network in the clear: give the server a "
+        "certificate (--tls_cert, --tls_key), serve 127.0.0.1 and reach it "
+        "through an SSH tunnel, or, on a network you trust, "
+        "--allow_insecure_remote"));
   }
   if (config.threads < 1 || config.max_queued_connections < 0) {
     return absl::InvalidArgumentError("--http_threads must be >= 1");
@@ -542,6 +567,17 @@ absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
   std::unique_ptr<HttpServer> server(
       new HttpServer(std::make_unique<Impl>(config, channel, registry)));
   httplib::Server& http = server->impl_->server();
+  if (!http.is_valid()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--http: cannot use the TLS certificate '", config.tls_cert_file,
+        "' with the key '", config.tls_key_file, "'",
+        config.tls_client_ca_file.empty()
+            ? std::string()
+            : absl::StrCat(" and the client CAs '", config.tls_client_ca_file,
+                           "'"),
+        " (missing, unreadable, not PEM, or a key of another certificate)"));
+  }
+  server->tls_ = tls;
   if (port == 0) {
     port = http.bind_to_any_port(host);
   } else if (!http.bind_to_port(host, port)) {
@@ -573,7 +609,7 @@ absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
 }
 
 std::string HttpServer::url() const {
-  return absl::StrCat("http://", address_, "/");
+  return absl::StrCat(tls_ ? "https://" : "http://", address_, "/");
 }
 
 void HttpServer::Stop() {

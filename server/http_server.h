@@ -11,8 +11,8 @@
 //
 // Served by cpp-httplib (Debian's libcpp-httplib) on a bounded pool of
 // threads, with read and write timeouts and a limit on request size. Bound
-// like the gRPC port: to a loopback address only, as long as no TLS is
-// configured.
+// like the gRPC port: over TLS (and mutual TLS) with the same certificate
+// when the server has one, otherwise to a loopback address only.
 #ifndef TCPCAL_SERVER_HTTP_SERVER_H_
 #define TCPCAL_SERVER_HTTP_SERVER_H_
 
@@ -52,6 +52,17 @@ struct HttpConfig {
   size_t max_request_bytes = 64 << 10;
   // Each API call's deadline on the in-process channel.
   std::chrono::milliseconds call_timeout{10000};
+
+  // TLS: the certificate chain and private key (PEM files), the gRPC
+  // port's own. Both or neither; without them HTTP is plaintext and bound
+  // to loopback only (unless allow_insecure_remote).
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  // Mutual TLS: client certificates are required and verified against
+  // these CA certificates (PEM); needs tls_cert_file.
+  std::string tls_client_ca_file;
+  // Serve a non-loopback address without TLS.
+  bool allow_insecure_remote = false;
 };
 
 // Whether host names this machine's loopback interface: localhost,
@@ -68,7 +79,8 @@ class HttpServer {
   // Binds config.listen and starts serving: the API through channel (the
   // gRPC server's in-process channel), /metrics from registry. Neither
   // registry nor what channel reaches is owned; both must outlive the
-  // server. INVALID_ARGUMENT for a bad or non-loopback address,
+  // server. INVALID_ARGUMENT for a bad address, a non-loopback one without
+  // TLS (or allow_insecure_remote), TLS files that do not load,
   // UNAVAILABLE when it cannot be bound (e.g. the port is in use: two
   // servers on one port are refused, SO_REUSEPORT is not set).
   static absl::StatusOr<std::unique_ptr<HttpServer>> Start(
@@ -82,8 +94,9 @@ class HttpServer {
   int port() const { return port_; }
   // HOST:PORT actually bound.
   const std::string& address() const { return address_; }
-  // http://HOST:PORT/
+  // http://HOST:PORT/, or https:// with TLS.
   std::string url() const;
+  bool tls() const { return tls_; }
 
   // Stops accepting, lets requests in progress finish (each within the I/O
   // timeout and its call's deadline), joins the threads. Idempotent.
@@ -95,6 +108,7 @@ class HttpServer {
 
   std::unique_ptr<Impl> impl_;
   int port_ = 0;
+  bool tls_ = false;
   std::string address_;
   std::thread listener_;
 };

@@ -25,6 +25,7 @@
 #include "server/http_lib.h"
 #include "server/server.h"
 #include "tests/prometheus_text.h"
+#include "tests/support/command.h"
 #include "tests/support/temp_dir.h"
 
 namespace tcpcal {
@@ -471,6 +472,101 @@ TEST(HttpServerStart, ANonLoopbackAddressWithoutTlsIsRefused) {
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("port must be a number"),
             std::string::npos);
+}
+
+// A self-signed certificate for 127.0.0.1 (its own CA, for the server and
+// as a client's), made with openssl in dir: {cert, key}; empty on failure.
+std::pair<std::string, std::string> SelfSignedCertificate(
+    const fs::path& dir, const std::string& name) {
+  const std::string cert = (dir / (name + ".pem")).string();
+  const std::string key = (dir / (name + ".key")).string();
+  const testing::CommandRun run = testing::RunCommand(
+      "/usr/bin/openssl",
+      "req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes "
+      "-days 2 -subj /CN=" +
+          name + " -addext subjectAltName=IP:127.0.0.1 -keyout '" + key +
+          "' -out '" + cert + "'");
+  EXPECT_EQ(run.code, 0) << run.err;
+  if (run.code != 0) return {};
+  return {cert, key};
+}
+
+// With a certificate, HTTP is HTTPS: a client that trusts it is answered, a
+// plaintext one is not; with client CAs, a client certificate is required.
+// Over TLS a non-loopback address may be served.
+TEST(HttpServerStart, ServesTlsAndMutualTlsWithTheServersCertificate) {
+  testing::ScopedTempDir dir("tcpcal-http-test-tls");
+  ASSERT_TRUE(dir.ok()) << dir.error();
+  const auto [cert, key] = SelfSignedCertificate(dir.path(), "server");
+  const auto [client_cert, client_key] =
+      SelfSignedCertificate(dir.path(), "cell4");
+  ASSERT_FALSE(cert.empty());
+  ASSERT_FALSE(client_cert.empty());
+  ServerConfig config;
+  config.listen = "127.0.0.1:0";
+  config.db_path = (dir.path() / "tools.db").string();
+  config.http.listen = "127.0.0.1:0";
+  config.http.tls_cert_file = cert;
+  config.http.tls_key_file = key;
+  {
+    absl::StatusOr<std::unique_ptr<Server>> server = Server::Start(config);
+    ASSERT_TRUE(server.ok()) << server.status();
+    const std::string url = (*server)->http_url();
+    ASSERT_EQ(url.rfind("https://127.0.0.1:", 0), 0u) << url;
+    const int port = std::stoi(url.substr(url.rfind(':') + 1));
+    httplib::SSLClient tls("127.0.0.1", port);
+    tls.set_ca_cert_path(cert.c_str());
+    tls.enable_server_certificate_verification(true);
+    httplib::Result answer = tls.Get("/api/v1/tools");
+    ASSERT_TRUE(answer) << httplib::to_string(answer.error());
+    EXPECT_EQ(answer->status, 200);
+    EXPECT_NE(answer->body.find("\"tools\""), std::string::npos);
+    // A client that does not trust the certificate refuses the server...
+    httplib::SSLClient stranger("127.0.0.1", port);
+    stranger.set_ca_cert_path(client_cert.c_str());
+    stranger.enable_server_certificate_verification(true);
+    EXPECT_FALSE(stranger.Get("/api/v1/tools"));
+    // ... and a plaintext request gets no HTTP answer.
+    httplib::Client plain("127.0.0.1", port);
+    plain.set_read_timeout(std::chrono::seconds(5));
+    httplib::Result cleartext = plain.Get("/api/v1/tools");
+    EXPECT_FALSE(cleartext && cleartext->status == 200);
+    (*server)->Shutdown(std::chrono::milliseconds(1000));
+  }
+  config.http.tls_client_ca_file = client_cert;
+  config.http.listen = "0.0.0.0:0";  // allowed over TLS
+  {
+    absl::StatusOr<std::unique_ptr<Server>> server = Server::Start(config);
+    ASSERT_TRUE(server.ok()) << server.status();
+    const std::string url = (*server)->http_url();
+    const int port = std::stoi(url.substr(url.rfind(':') + 1));
+    httplib::SSLClient anonymous("127.0.0.1", port);
+    anonymous.set_ca_cert_path(cert.c_str());
+    anonymous.enable_server_certificate_verification(true);
+    EXPECT_FALSE(anonymous.Get("/api/v1/tools"))
+        << "answered without a client certificate";
+    httplib::SSLClient cell("127.0.0.1", port, client_cert, client_key);
+    cell.set_ca_cert_path(cert.c_str());
+    cell.enable_server_certificate_verification(true);
+    httplib::Result answer = cell.Get("/metrics");
+    ASSERT_TRUE(answer) << httplib::to_string(answer.error());
+    EXPECT_EQ(answer->status, 200);
+    (*server)->Shutdown(std::chrono::milliseconds(1000));
+  }
+  // Files that do not load, and a certificate without its key, say so.
+  config.http.listen = "127.0.0.1:0";
+  config.http.tls_client_ca_file.clear();
+  config.http.tls_key_file = client_key;  // another certificate's key
+  absl::StatusOr<std::unique_ptr<Server>> mismatched = Server::Start(config);
+  ASSERT_FALSE(mismatched.ok());
+  EXPECT_TRUE(absl::IsInvalidArgument(mismatched.status()));
+  EXPECT_NE(mismatched.status().message().find(cert), std::string::npos)
+      << mismatched.status();
+  config.http.tls_key_file.clear();
+  absl::StatusOr<std::unique_ptr<Server>> keyless = Server::Start(config);
+  ASSERT_FALSE(keyless.ok());
+  EXPECT_NE(keyless.status().message().find("private key"), std::string::npos)
+      << keyless.status();
 }
 
 TEST(HttpServerStart, ASecondServerOnTheSamePortIsRefused) {
