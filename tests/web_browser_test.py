@@ -12,6 +12,7 @@ committed ones: `--screenshots docs`).
 
 usage: web_browser_test.py --server BINARY --cli BINARY --datasets DIR
                            [--screenshots DIR] [--fleet-size N]
+                           [--only PageTest|FleetSpeedTest]
 Exit 77 (ctest: skipped) when Chromium, its driver or selenium is missing.
 """
 
@@ -439,15 +440,16 @@ class FleetSpeedTest(unittest.TestCase):
                     "return window.allPainted"), "every row") if start else 0
                 self.assertEqual(len(rows(driver)), ARGS.fleet_size)
                 runs.append((paint.get("first-contentful-paint", float("nan")),
-                             drawn["fetchedMs"], drawn["ms"], every))
+                             drawn["fetchedMs"], drawn["ms"], every,
+                             drawn["domMs"]))
             column = lambda i: ", ".join("%.0f" % r[i] for r in runs)
             print("%d-tool fleet, 3 loads after a first one, ms from "
                   "navigation (load average %.1f): first "
-                  "contentful paint %s; list fetched %s; the fleet painted "
-                  "(summary, first 200 rows) %s, median %.0f; then all %d "
-                  "rows painted in %s more"
+                  "contentful paint %s; list fetched %s; table in the DOM %s; "
+                  "the fleet painted (summary, first 200 rows) %s, median "
+                  "%.0f; then all %d rows painted in %s more"
                   % (ARGS.fleet_size, os.getloadavg()[0], column(0), column(1),
-                     column(2),
+                     column(4), column(2),
                      statistics.median(r[2] for r in runs), ARGS.fleet_size,
                      column(3)), flush=True)
         finally:
@@ -465,6 +467,9 @@ def main():
     parser.add_argument("--datasets", required=True)
     parser.add_argument("--screenshots", default="")
     parser.add_argument("--fleet-size", type=int, default=1000)
+    parser.add_argument("--only", choices=("PageTest", "FleetSpeedTest"),
+                        help="run only these tests (e.g. FleetSpeedTest to "
+                        "measure the first paint)")
     ARGS = parser.parse_args()
     for name in ("server", "cli", "datasets"):
         setattr(ARGS, name, os.path.abspath(getattr(ARGS, name)))
@@ -483,8 +488,9 @@ def main():
     os.makedirs(ARGS.screenshots, exist_ok=True)
     suite = unittest.TestSuite()
     loader = unittest.TestLoader()
-    suite.addTests(loader.loadTestsFromTestCase(PageTest))
-    suite.addTests(loader.loadTestsFromTestCase(FleetSpeedTest))
+    for case in (PageTest, FleetSpeedTest):
+        if ARGS.only in (None, case.__name__):
+            suite.addTests(loader.loadTestsFromTestCase(case))
     result = unittest.TextTestRunner(verbosity=2).run(suite)
     if not keep:
         shutil.rmtree(ARGS.screenshots, ignore_errors=True)
