@@ -2,6 +2,8 @@
 # handler per RPC family (service.h lists them); http_server.cc is the HTTP
 # front end (the JSON API, /metrics, the web page of web/).
 add_library(tcpcal_service
+  admission.cc
+  auth.cc
   calibrate_batch_handler.cc
   calibrate_handler.cc
   calibrator.cc
@@ -12,8 +14,8 @@ add_library(tcpcal_service
   metrics.cc
   model_cache.cc
   observed_store.cc
+  request_scan.cc
   robot_model_handlers.cc
-  rpc.cc
   save_policy.cc
   server.cc
   service.cc

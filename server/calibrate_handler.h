@@ -15,7 +15,9 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "server/auth.h"
 #include "server/calibrator.h"
+#include "server/memory_budget.h"
 #include "server/service_metrics.h"
 #include "server/work_pool.h"
 
@@ -29,21 +31,28 @@ class CalibrateHandler {
 
   // None is owned; all must outlive the handler's last call.
   CalibrateHandler(const Calibrator* calibrator, WorkPool* solver,
-                   ServiceMetrics* metrics)
-      : calibrator_(calibrator), solver_(solver), metrics_(metrics) {}
+                   MemoryBudget* budget, ServiceMetrics* metrics)
+      : calibrator_(calibrator),
+        solver_(solver),
+        budget_(budget),
+        metrics_(metrics) {}
 
   // INVALID_ARGUMENT for bytes that do not parse as a CalibrateRequest or an
   // invalid problem (the message names the field), RESOURCE_EXHAUSTED for a
-  // problem over the pose limit or a full solver pool, CANCELLED when the
-  // client gave up; otherwise OK with the CalibrateResponse (an unsolvable
-  // problem is a normal answer with its own status).
+  // problem over the pose limit (counted before the request is parsed), a
+  // request that does not fit the server's memory budget or a full solver
+  // pool, PERMISSION_DENIED for a save caller may not make, CANCELLED when
+  // the client gave up; otherwise OK with the CalibrateResponse (an
+  // unsolvable problem is a normal answer with its own status).
   grpc::ServerUnaryReactor* Calibrate(grpc::CallbackServerContext* context,
                                       const grpc::ByteBuffer* request,
-                                      grpc::ByteBuffer* response);
+                                      grpc::ByteBuffer* response,
+                                      const Caller& caller);
 
  private:
   const Calibrator* const calibrator_;
   WorkPool* const solver_;
+  MemoryBudget* const budget_;
   ServiceMetrics* const metrics_;
 };
 

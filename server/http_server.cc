@@ -20,6 +20,7 @@
 #include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 #include "glog/logging.h"
+#include "server/handler_util.h"
 #include "server/http_api.h"
 #include "server/http_lib.h"
 #include "tcpcal/v1/service.grpc.pb.h"
@@ -157,10 +158,11 @@ std::unique_ptr<httplib::Server> MakeServer(const HttpConfig& config) {
 class HttpServer::Impl {
  public:
   Impl(const HttpConfig& config, std::shared_ptr<grpc::Channel> channel,
-       metrics::Registry* registry)
+       metrics::Registry* registry, const Authenticator* auth)
       : config_(config),
         stub_(v1::CalibrationService::NewStub(channel)),
         registry_(registry),
+        auth_(auth),
         server_(MakeServer(config)) {
     for (int h = 0; h < kHandlerCount; ++h) {
       for (int s = 0; s <= kCountedStatusCount; ++s) {
@@ -258,12 +260,31 @@ class HttpServer::Impl {
 
  private:
   // The one place where a request's credentials are checked: OK, or the
-  // status to answer (UNAUTHENTICATED, PERMISSION_DENIED). Today the server
-  // has no tokens, so every request may read. The API's calls also carry
-  // the request's Authorization header to the RPC (see Call), where Admit
-  // applies the RPC's own rule.
-  grpc::Status Authorize(const httplib::Request& /*req*/) const {
-    return grpc::Status::OK;
+  // status to answer (UNAUTHENTICATED: 401, PERMISSION_DENIED: 403). With
+  // tokens (--auth_tokens) the API and /metrics need one of role reader or
+  // above, as "Authorization: Bearer TOKEN"; the page's own files need
+  // none (they hold no data; the page asks for a token when the API wants
+  // one). The API's calls also carry the header to their RPC (see Call),
+  // whose admission applies the RPC's own rule. Client certificates, with
+  // mutual TLS, are verified by the TLS handshake itself.
+  grpc::Status Authorize(const httplib::Request& req) const {
+    if (auth_ == nullptr || !auth_->enabled()) return grpc::Status::OK;
+    const std::string what =
+        absl::StrCat("GET ", req.path == "/metrics" ? "/metrics" : "/api/v1");
+    const std::string authorization = req.get_header_value("Authorization");
+    const absl::Status status =
+        BearerToken(authorization).empty()
+            ? absl::UnauthenticatedError(absl::StrCat(
+                  what,
+                  " needs a bearer token of role reader or above (header "
+                  "'Authorization: Bearer TOKEN')"))
+            : auth_->Check(authorization, "", Role::kReader, what, nullptr);
+    if (status.ok()) return grpc::Status::OK;
+    LOG(WARNING) << "denied " << what << " from " << LogText(req.remote_addr)
+                 << ": " << absl::StatusCodeToString(status.code()) << ": "
+                 << LogText(status.message());
+    return grpc::Status(static_cast<grpc::StatusCode>(status.code()),
+                        std::string(status.message()));
   }
 
   // An error answer: JSON for the API (and /metrics), plain text for the
@@ -468,6 +489,7 @@ class HttpServer::Impl {
       gzipped_assets_;  // under assets_mu_
   const std::unique_ptr<v1::CalibrationService::Stub> stub_;
   metrics::Registry* const registry_;
+  const Authenticator* const auth_;  // null: no tokens
   metrics::Counter* requests_[kHandlerCount][kCountedStatusCount + 1];
   // An httplib::SSLServer when config_ has a certificate.
   const std::unique_ptr<httplib::Server> server_;
@@ -534,7 +556,7 @@ HttpServer::HttpServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
     const HttpConfig& config, std::shared_ptr<grpc::Channel> channel,
-    metrics::Registry* registry) {
+    metrics::Registry* registry, const Authenticator* auth) {
   std::string host;
   int port = 0;
   if (absl::Status bad = SplitHostPort(config.listen, &host, &port);
@@ -565,7 +587,7 @@ absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
     return absl::InvalidArgumentError("--http_threads must be >= 1");
   }
   std::unique_ptr<HttpServer> server(
-      new HttpServer(std::make_unique<Impl>(config, channel, registry)));
+      new HttpServer(std::make_unique<Impl>(config, channel, registry, auth)));
   httplib::Server& http = server->impl_->server();
   if (!http.is_valid()) {
     return absl::InvalidArgumentError(absl::StrCat(

@@ -24,6 +24,7 @@
 #include <thread>
 
 #include "absl/status/statusor.h"
+#include "server/auth.h"
 #include "server/metrics.h"
 
 namespace httplib {
@@ -83,9 +84,13 @@ class HttpServer {
   // TLS (or allow_insecure_remote), TLS files that do not load,
   // UNAVAILABLE when it cannot be bound (e.g. the port is in use: two
   // servers on one port are refused, SO_REUSEPORT is not set).
+  //
+  // auth (optional, not owned, outliving the server): the gRPC port's
+  // tokens; with them /metrics needs a reader token too, as the API's RPCs
+  // do (the request's Authorization header goes with each).
   static absl::StatusOr<std::unique_ptr<HttpServer>> Start(
       const HttpConfig& config, std::shared_ptr<grpc::Channel> channel,
-      metrics::Registry* registry);
+      metrics::Registry* registry, const Authenticator* auth = nullptr);
   ~HttpServer();
 
   HttpServer(const HttpServer&) = delete;

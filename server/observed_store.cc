@@ -78,10 +78,26 @@ absl::StatusOr<std::vector<v1::ToolRecord>> ObservedStore::History(
   return Count(kHistory, store_->History(robot, tool));
 }
 
+absl::StatusOr<ToolPage> ObservedStore::ListPage(const std::string& robot,
+                                                 const std::string& after_robot,
+                                                 const std::string& after_tool,
+                                                 int limit) {
+  return Count(kList, store_->ListPage(robot, after_robot, after_tool, limit));
+}
+
+absl::StatusOr<ToolPage> ObservedStore::HistoryPage(const std::string& robot,
+                                                    const std::string& tool,
+                                                    int64_t after_revision,
+                                                    int limit) {
+  return Count(kHistory,
+               store_->HistoryPage(robot, tool, after_revision, limit));
+}
+
 absl::StatusOr<v1::ToolRecord> ObservedStore::Delete(
     const std::string& robot, const std::string& tool, const std::string& note,
-    const std::string& request_id) {
-  return Count(kDelete, store_->Delete(robot, tool, note, request_id));
+    const std::string& request_id, const std::string& saved_by) {
+  return Count(kDelete,
+               store_->Delete(robot, tool, note, request_id, saved_by));
 }
 
 absl::StatusOr<RobotModelEntry> ObservedStore::SaveModel(

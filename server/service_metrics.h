@@ -24,11 +24,19 @@
 #include <array>
 #include <chrono>
 
+#include "glog/logging.h"
+#include "server/auth.h"
 #include "server/metrics.h"
-#include "server/rpc.h"
 #include "tcpcal/v1/calibration.pb.h"
 
 namespace tcpcal {
+
+// The CalibrationService's RPCs (auth.h's Rpc, before the EchoService's,
+// which are not counted).
+inline constexpr int kRpcCount = static_cast<int>(Rpc::kDeleteRobotModel) + 1;
+
+// CalibrateBatch is a bidirectional stream; every other RPC is unary.
+inline bool IsStream(Rpc rpc) { return rpc == Rpc::kCalibrateBatch; }
 
 class ServiceMetrics {
  public:
@@ -50,7 +58,10 @@ class ServiceMetrics {
   void Solved(v1::Status status);
 
  private:
-  static int Index(Rpc rpc) { return static_cast<int>(rpc); }
+  static int Index(Rpc rpc) {
+    DCHECK_LT(static_cast<int>(rpc), kRpcCount) << RpcName(rpc);
+    return static_cast<int>(rpc);
+  }
 
   std::array<metrics::Counter*, kRpcCount> started_{};
   std::array<std::array<metrics::Counter*, kCodeCount>, kRpcCount> handled_{};

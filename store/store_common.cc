@@ -1,9 +1,11 @@
 #include "store/store_common.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "store/store.h"
 
 namespace tcpcal {
 namespace store_internal {
@@ -94,4 +96,38 @@ absl::Status AlreadyDeletedModel(const std::string& name, int64_t revision) {
 }
 
 }  // namespace store_internal
+}  // namespace tcpcal
+
+namespace tcpcal {
+namespace {
+
+thread_local std::chrono::system_clock::time_point store_deadline =
+    std::chrono::system_clock::time_point::max();
+
+}  // namespace
+
+ScopedStoreDeadline::ScopedStoreDeadline(
+    std::chrono::system_clock::time_point deadline)
+    : previous_(store_deadline) {
+  store_deadline = deadline;
+}
+
+ScopedStoreDeadline::~ScopedStoreDeadline() { store_deadline = previous_; }
+
+std::chrono::milliseconds ScopedStoreDeadline::WaitBudget(
+    std::chrono::milliseconds cap) {
+  using std::chrono::milliseconds;
+  if (store_deadline == std::chrono::system_clock::time_point::max()) {
+    return cap;
+  }
+  const auto remaining = std::chrono::duration_cast<milliseconds>(
+      store_deadline - std::chrono::system_clock::now());
+  // The answer needs time to get back: a tenth of what is left, at least
+  // 50 ms and at most 200 ms.
+  const milliseconds margin =
+      std::clamp(remaining / 10, milliseconds(50), milliseconds(200));
+  if (remaining <= margin) return milliseconds(0);
+  return std::min(cap, remaining - margin);
+}
+
 }  // namespace tcpcal

@@ -27,6 +27,7 @@
 #include "tests/prometheus_text.h"
 #include "tests/support/command.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/test_certs.h"
 
 namespace tcpcal {
 namespace {
@@ -100,6 +101,7 @@ class HttpServerTest : public ::testing::Test {
     ASSERT_FALSE(server_->http_url().empty());
     ClientOptions options;
     options.address = server_->address();
+    options.token = client_token_;
     client_ = std::make_unique<Client>(options);
     const std::string url = server_->http_url();
     http_ = std::make_unique<httplib::Client>(url.substr(0, url.size() - 1));
@@ -131,6 +133,7 @@ class HttpServerTest : public ::testing::Test {
 
   testing::ScopedTempDir dir_{"tcpcal-http-test"};
   ServerConfig config_;
+  std::string client_token_;  // the gRPC client's, with tokens on
   std::unique_ptr<Server> server_;
   std::unique_ptr<Client> client_;
   std::unique_ptr<httplib::Client> http_;
@@ -208,6 +211,124 @@ TEST_F(HttpServerTest, ListShowAndHistoryAreTheRecordsOfGrpc) {
   EXPECT_GT(outliers, 0);
   EXPECT_EQ(outliers,
             h_http.records(0).pose_count() - h_http.records(0).inlier_count());
+}
+
+// page_size and page_token are the RPC's: the same pages, the same
+// next_page_token, as ListTools and ToolHistory over gRPC.
+TEST_F(HttpServerTest, PagesAreTheRpcsPages) {
+  ASSERT_NO_FATAL_FAILURE(Start());
+  ASSERT_NO_FATAL_FAILURE(SaveFleet());
+  auto stub = v1::CalibrationService::NewStub(grpc::CreateChannel(
+      server_->address(), grpc::InsecureChannelCredentials()));
+  v1::ListToolsRequest request;
+  request.set_page_size(2);
+  std::vector<v1::ToolRecord> pages;
+  for (int page = 0; page < 3; ++page) {
+    v1::ListToolsResponse grpc_page;
+    grpc::ClientContext context;
+    ASSERT_TRUE(stub->ListTools(&context, request, &grpc_page).ok());
+    std::string path = "/api/v1/tools?page_size=2";
+    if (!request.page_token().empty()) {
+      path += "&page_token=" +
+              httplib::detail::encode_query_param(request.page_token());
+    }
+    httplib::Result answer = Get(path);
+    ASSERT_TRUE(answer);
+    ASSERT_EQ(answer->status, 200) << answer->body;
+    const v1::ListToolsResponse http_page =
+        FromJson<v1::ListToolsResponse>(answer->body);
+    EXPECT_TRUE(MessageDifferencer::Equals(http_page, grpc_page))
+        << http_page.DebugString() << "\nvs\n"
+        << grpc_page.DebugString();
+    for (const v1::ToolRecord& r : http_page.tools()) pages.push_back(r);
+    if (http_page.next_page_token().empty()) break;
+    request.set_page_token(http_page.next_page_token());
+  }
+  absl::StatusOr<std::vector<v1::ToolRecord>> all = client_->ListTools();
+  ASSERT_TRUE(all.ok()) << all.status();
+  ASSERT_EQ(pages.size(), all->size());
+  ASSERT_EQ(pages.size(), 3u);
+  for (size_t i = 0; i < pages.size(); ++i) {
+    EXPECT_TRUE(MessageDifferencer::Equals(pages[i], all->at(i))) << i;
+  }
+  // A history by pages of one revision.
+  httplib::Result first = Get("/api/v1/tools/r1/gripper/history?page_size=1");
+  ASSERT_TRUE(first);
+  const v1::ToolHistoryResponse one =
+      FromJson<v1::ToolHistoryResponse>(first->body);
+  ASSERT_EQ(one.records_size(), 1);
+  EXPECT_EQ(one.records(0).revision(), 1);
+  ASSERT_FALSE(one.next_page_token().empty());
+  httplib::Result second =
+      Get("/api/v1/tools/r1/gripper/history?page_size=1&page_token=" +
+          httplib::detail::encode_query_param(one.next_page_token()));
+  ASSERT_TRUE(second);
+  const v1::ToolHistoryResponse two =
+      FromJson<v1::ToolHistoryResponse>(second->body);
+  ASSERT_EQ(two.records_size(), 1);
+  EXPECT_EQ(two.records(0).revision(), 2);
+  // A token that is not one of the server's: the RPC's own error.
+  httplib::Result bad = Get("/api/v1/tools?page_token=nonsense");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_NE(bad->body.find("\"status\":\"INVALID_ARGUMENT\""),
+            std::string::npos)
+      << bad->body;
+}
+
+// With --auth_tokens the API and /metrics need a token of role reader or
+// above (401 without one or with an unknown one, naming the role), the
+// page's files none. Every read needs reader, the lowest role, so no token
+// the server knows is below the role of a GET: PERMISSION_DENIED -> 403 is
+// the mapping of MapsGrpcCodesToHttpStatuses, and the page's answer to a
+// 403 is the same token prompt as to a 401.
+TEST_F(HttpServerTest, TokensGuardTheApiAndMetricsButNotThePagesFiles) {
+  config_.auth_tokens_file = testing::WriteTestTokens(dir_.path());
+  client_token_ = "operator-token-0123456789";
+  ASSERT_NO_FATAL_FAILURE(Start());
+  ASSERT_NO_FATAL_FAILURE(SaveFleet());
+  for (const std::string path :
+       {"/api/v1/tools", "/api/v1/tools/r1/gripper",
+        "/api/v1/tools/r1/gripper/history", "/api/v1/nothing", "/metrics"}) {
+    for (const httplib::Headers& headers :
+         {httplib::Headers{},
+          httplib::Headers{{"Authorization", "Bearer not-a-token-of-ours"}},
+          httplib::Headers{{"Authorization", "reader-token-0123456789"}}}) {
+      httplib::Result refused = Get(path, headers);
+      ASSERT_TRUE(refused);
+      EXPECT_EQ(refused->status, 401) << path << ": " << refused->body;
+      EXPECT_EQ(refused->get_header_value("WWW-Authenticate"),
+                "Bearer realm=\"tcpcal\"");
+      EXPECT_NE(refused->body.find("\"status\":\"UNAUTHENTICATED\""),
+                std::string::npos)
+          << refused->body;
+      EXPECT_NE(refused->body.find("role reader"), std::string::npos)
+          << refused->body;
+    }
+  }
+  for (const std::string token :
+       {"reader-token-0123456789", "operator-token-0123456789",
+        "admin-token-0123456789"}) {
+    const httplib::Headers bearer{{"Authorization", "Bearer " + token}};
+    httplib::Result list = Get("/api/v1/tools", bearer);
+    ASSERT_TRUE(list);
+    EXPECT_EQ(list->status, 200) << list->body;
+    EXPECT_EQ(FromJson<v1::ListToolsResponse>(list->body).tools_size(), 3);
+    httplib::Result shown = Get("/api/v1/tools/r1/gripper", bearer);
+    ASSERT_TRUE(shown);
+    EXPECT_EQ(shown->status, 200);
+    // Who saved it: the operator token's name.
+    EXPECT_EQ(FromJson<v1::ToolRecord>(shown->body).saved_by(),
+              "cell operator");
+    httplib::Result metrics = Get("/metrics", bearer);
+    ASSERT_TRUE(metrics);
+    EXPECT_EQ(metrics->status, 200);
+  }
+  for (const std::string path : {"/", "/app.js", "/style.css"}) {
+    httplib::Result page = Get(path);
+    ASSERT_TRUE(page);
+    EXPECT_EQ(page->status, 200) << path;
+  }
 }
 
 TEST_F(HttpServerTest, ErrorsAreJsonWithTheCodesAndMessagesOfGrpc) {
@@ -436,7 +557,7 @@ TEST_F(HttpServerTest, SavesAppearInTheApiAtOnce) {
   ASSERT_NO_FATAL_FAILURE(Start());
   httplib::Result empty = Get("/api/v1/tools");
   ASSERT_TRUE(empty);
-  EXPECT_EQ(empty->body, "{\"tools\":[]}");
+  EXPECT_EQ(empty->body, "{\"tools\":[],\"next_page_token\":\"\"}");
   ASSERT_TRUE(client_->Calibrate(SaveOf("four_point.csv", "r1", "g", "")).ok());
   ASSERT_TRUE(client_->DeleteTool("r1", "g", "retired").ok());
   httplib::Result history = Get("/api/v1/tools/r1/g/history");
@@ -506,8 +627,8 @@ TEST(HttpServerStart, ServesTlsAndMutualTlsWithTheServersCertificate) {
   config.listen = "127.0.0.1:0";
   config.db_path = (dir.path() / "tools.db").string();
   config.http.listen = "127.0.0.1:0";
-  config.http.tls_cert_file = cert;
-  config.http.tls_key_file = key;
+  config.tls_cert_file = cert;
+  config.tls_key_file = key;
   {
     absl::StatusOr<std::unique_ptr<Server>> server = Server::Start(config);
     ASSERT_TRUE(server.ok()) << server.status();
@@ -533,7 +654,7 @@ TEST(HttpServerStart, ServesTlsAndMutualTlsWithTheServersCertificate) {
     EXPECT_FALSE(cleartext && cleartext->status == 200);
     (*server)->Shutdown(std::chrono::milliseconds(1000));
   }
-  config.http.tls_client_ca_file = client_cert;
+  config.tls_client_ca_file = client_cert;
   config.http.listen = "0.0.0.0:0";  // allowed over TLS
   {
     absl::StatusOr<std::unique_ptr<Server>> server = Server::Start(config);
@@ -553,17 +674,25 @@ TEST(HttpServerStart, ServesTlsAndMutualTlsWithTheServersCertificate) {
     EXPECT_EQ(answer->status, 200);
     (*server)->Shutdown(std::chrono::milliseconds(1000));
   }
-  // Files that do not load, and a certificate without its key, say so.
-  config.http.listen = "127.0.0.1:0";
-  config.http.tls_client_ca_file.clear();
-  config.http.tls_key_file = client_key;  // another certificate's key
-  absl::StatusOr<std::unique_ptr<Server>> mismatched = Server::Start(config);
+  // Files that do not load, and a certificate without its key, say so (the
+  // HTTP front end's own checks; the gRPC port has its own).
+  metrics::Registry registry;
+  HttpConfig http;
+  http.listen = "127.0.0.1:0";
+  http.tls_cert_file = cert;
+  http.tls_key_file = client_key;  // another certificate's key
+  const auto channel =
+      grpc::CreateChannel("127.0.0.1:1", grpc::InsecureChannelCredentials());
+  absl::StatusOr<std::unique_ptr<HttpServer>> mismatched =
+      HttpServer::Start(http, channel, &registry);
   ASSERT_FALSE(mismatched.ok());
-  EXPECT_TRUE(absl::IsInvalidArgument(mismatched.status()));
+  EXPECT_TRUE(absl::IsInvalidArgument(mismatched.status()))
+      << mismatched.status();
   EXPECT_NE(mismatched.status().message().find(cert), std::string::npos)
       << mismatched.status();
-  config.http.tls_key_file.clear();
-  absl::StatusOr<std::unique_ptr<Server>> keyless = Server::Start(config);
+  http.tls_key_file.clear();
+  absl::StatusOr<std::unique_ptr<HttpServer>> keyless =
+      HttpServer::Start(http, channel, &registry);
   ASSERT_FALSE(keyless.ok());
   EXPECT_NE(keyless.status().message().find("private key"), std::string::npos)
       << keyless.status();
@@ -722,7 +851,8 @@ TEST(HttpApi, TheJsonCachePrintsWhatThePrinterPrints) {
   }
   EXPECT_EQ(cache.misses(), 5u);
   EXPECT_EQ(cache.hits(), 5u);
-  EXPECT_EQ(*cache.ToJson(v1::ListToolsResponse(), "tools"), "{\"tools\":[]}");
+  EXPECT_EQ(*cache.ToJson(v1::ListToolsResponse(), "tools"),
+            "{\"tools\":[],\"next_page_token\":\"\"}");
   v1::ToolHistoryResponse history;
   *history.add_records() = list.tools(0);
   history.mutable_records(0)->set_kind(v1::RECORD_KIND_DELETION);

@@ -12,7 +12,7 @@ committed ones: `--screenshots docs`).
 
 usage: web_browser_test.py --server BINARY --cli BINARY --datasets DIR
                            [--screenshots DIR] [--fleet-size N]
-                           [--only PageTest|FleetSpeedTest]
+                           [--only PageTest|TokenTest|FleetSpeedTest]
 Exit 77 (ctest: skipped) when Chromium, its driver or selenium is missing.
 """
 
@@ -82,12 +82,12 @@ def moved(rows, delta_mm, scale=1.0):
 class Server:
     """tcpcal-server with gRPC and HTTP on ephemeral loopback ports."""
 
-    def __init__(self, folder, name):
+    def __init__(self, folder, name, *flags):
         self.folder = folder
-        self.log = open(os.path.join(folder, name + ".log"), "w")
+        self.log = open(os.path.join(folder, name + ".log"), "a")
         self.process = subprocess.Popen(
             [ARGS.server, "--listen=127.0.0.1:0", "--http=127.0.0.1:0",
-             "--db=" + os.path.join(folder, name + ".db")],
+             "--db=" + os.path.join(folder, name + ".db")] + list(flags),
             stdout=subprocess.PIPE, stderr=self.log, text=True)
         line = self.process.stdout.readline()
         # "tcpcal-server listening on HOST:PORT, http://HOST:PORT/"
@@ -187,7 +187,8 @@ class PageTest(unittest.TestCase):
             cls.server.stop()
             shutil.rmtree(cls.folder, ignore_errors=True)
             raise
-        cls.page = cls.server.url + "?poll_ms=%d" % POLL_MS
+        # Pages of 2 records: the page follows next_page_token.
+        cls.page = cls.server.url + "?poll_ms=%d&page_size=2" % POLL_MS
 
     @classmethod
     def tearDownClass(cls):
@@ -290,7 +291,8 @@ class PageTest(unittest.TestCase):
 
     def test_2_a_tool_draws_its_history_and_residuals(self):
         d = self.driver
-        d.get(self.server.url + "?poll_ms=%d#/tools/r2/spindle" % POLL_MS)
+        d.get(self.server.url +
+              "?poll_ms=%d&page_size=2#/tools/r2/spindle" % POLL_MS)
         wait_for(d, lambda d: len(d.find_elements(
             "css selector", "#tcp-plot svg")) == 3, "the TCP plots")
         for axis in "xyz":
@@ -373,6 +375,62 @@ class PageTest(unittest.TestCase):
         self.assertIn("stale", d.find_element("id", "view").get_attribute(
             "class"))
         self.assertIn(("r2", "spindle"), rows(d))
+
+
+class TokenTest(unittest.TestCase):
+    """With --auth_tokens the page asks for a reader token once, and keeps
+    it for the tab."""
+
+    def test_the_page_asks_for_a_token_and_keeps_it(self):
+        folder = tempfile.mkdtemp(prefix="tcpcal_web_token_")
+        server = None
+        driver = None
+        try:
+            tokens = os.path.join(folder, "tokens")
+            with open(tokens, "w") as f:
+                f.write("reader-token-0123456789 reader fleet viewer\n")
+            os.chmod(tokens, 0o600)
+            # Saved first without tokens, then served with them.
+            server = Server(folder, "guarded")
+            shutil.copy(os.path.join(ARGS.datasets, "four_point.csv"), folder)
+            server.cli("solve", "--save", "four_point.csv")
+            server.stop()
+            server = Server(folder, "guarded", "--auth_tokens=" + tokens)
+            driver = start_browser(folder)
+            driver.get(server.url + "?poll_ms=%d" % POLL_MS)
+            form = wait_for(driver, lambda d: d.find_element("id", "token-form")
+                            if d.find_element("id", "token-form").is_displayed()
+                            else None, "the token prompt")
+            self.assertIn("role reader", form.text)
+            self.assertEqual(rows(driver), {})
+            # An unknown token: asked again, saying why.
+            box = driver.find_element("id", "token-input")
+            box.send_keys("not-a-token-of-ours-at-all")
+            driver.find_element("css selector",
+                                "#token-form button[type=submit]").click()
+            wait_for(driver, lambda d: d.find_element("id", "token-form")
+                     .is_displayed() and "not one this server knows" in
+                     d.find_element("id", "token-why").text,
+                     "the prompt again, for an unknown token")
+            box.send_keys("reader-token-0123456789")
+            driver.find_element("css selector",
+                                "#token-form button[type=submit]").click()
+            wait_for(driver, lambda d: ("r1", "gripper") in rows(d),
+                     "the fleet, with the reader token")
+            self.assertFalse(
+                driver.find_element("id", "token-form").is_displayed())
+            # Kept for the tab: a reload asks no more.
+            driver.refresh()
+            wait_for(driver, lambda d: ("r1", "gripper") in rows(d),
+                     "the fleet after a reload")
+            self.assertFalse(
+                driver.find_element("id", "token-form").is_displayed())
+        finally:
+            if driver:
+                driver.quit()
+            if server:
+                server.stop()
+            shutil.rmtree(folder, ignore_errors=True)
 
 
 class FleetSpeedTest(unittest.TestCase):
@@ -467,7 +525,8 @@ def main():
     parser.add_argument("--datasets", required=True)
     parser.add_argument("--screenshots", default="")
     parser.add_argument("--fleet-size", type=int, default=1000)
-    parser.add_argument("--only", choices=("PageTest", "FleetSpeedTest"),
+    parser.add_argument("--only",
+                        choices=("PageTest", "TokenTest", "FleetSpeedTest"),
                         help="run only these tests (e.g. FleetSpeedTest to "
                         "measure the first paint)")
     ARGS = parser.parse_args()
@@ -488,7 +547,7 @@ def main():
     os.makedirs(ARGS.screenshots, exist_ok=True)
     suite = unittest.TestSuite()
     loader = unittest.TestLoader()
-    for case in (PageTest, FleetSpeedTest):
+    for case in (PageTest, TokenTest, FleetSpeedTest):
         if ARGS.only in (None, case.__name__):
             suite.addTests(loader.loadTestsFromTestCase(case))
     result = unittest.TextTestRunner(verbosity=2).run(suite)

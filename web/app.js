@@ -17,6 +17,13 @@
     return Number.isFinite(value) && value >= 250 && value <= 600000 ?
         value : 3000;
   })();
+  // Records asked for per page of a list (the API's page_size): the
+  // server's largest page by default, so that a 1,000-tool fleet is one
+  // request; ?page_size=N in the page's address (1 to 1000) to change it.
+  const PAGE_SIZE = (() => {
+    const value = Number(new URLSearchParams(location.search).get('page_size'));
+    return Number.isInteger(value) && value >= 1 && value <= 1000 ? value : 1000;
+  })();
   const TOKEN_KEY = 'tcpcal.token';
   // Rows of the fleet's table drawn at first, and added per "Show more".
   const PAGE_ROWS = 200;
@@ -188,8 +195,8 @@
     let token = '';
     for (let page = 0; page < 10000; ++page) {
       const separator = path.includes('?') ? '&' : '?';
-      const url = token ?
-          `${path}${separator}page_token=${encodeURIComponent(token)}` : path;
+      const url = `${path}${separator}page_size=${PAGE_SIZE}` +
+          (token ? `&page_token=${encodeURIComponent(token)}` : '');
       const {body, text} = await get(url);
       items.push(...(body[field] || []));
       texts.push(text);
