@@ -26,6 +26,8 @@ PACKAGES=(
   libpq-dev postgresql
   libcli11-dev
   nlohmann-json3-dev
+  libcpp-httplib-dev zlib1g-dev
+  chromium chromium-driver python3-selenium
 )
 
 install_missing() {

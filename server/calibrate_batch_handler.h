@@ -24,6 +24,7 @@
 #include "server/auth.h"
 #include "server/calibrator.h"
 #include "server/memory_budget.h"
+#include "server/service_metrics.h"
 #include "server/work_pool.h"
 
 namespace tcpcal {
@@ -32,8 +33,11 @@ class CalibrateBatchHandler {
  public:
   // None is owned; all must outlive the handler's last stream.
   CalibrateBatchHandler(const Calibrator* calibrator, WorkPool* solver,
-                        MemoryBudget* budget)
-      : calibrator_(calibrator), solver_(solver), budget_(budget) {}
+                        MemoryBudget* budget, ServiceMetrics* metrics)
+      : calibrator_(calibrator),
+        solver_(solver),
+        budget_(budget),
+        metrics_(metrics) {}
 
   // A stream's reactor; RESOURCE_EXHAUSTED at once beyond
   // ServiceLimits::max_streams concurrent streams, RESOURCE_EXHAUSTED for a
@@ -53,6 +57,7 @@ class CalibrateBatchHandler {
   const Calibrator* const calibrator_;
   WorkPool* const solver_;
   MemoryBudget* const budget_;
+  ServiceMetrics* const metrics_;
   std::atomic<int> active_streams_{0};
 };
 

@@ -28,11 +28,13 @@ class CalibrateCall {
  public:
   // budget_bytes of budget are given back when the call is destroyed.
   // deadline: the call's, which a save's waits for the store end before.
-  CalibrateCall(const Calibrator* calibrator, const grpc::ByteBuffer* request,
-                grpc::ByteBuffer* response, const Caller& caller,
-                MemoryBudget* budget, int64_t budget_bytes,
+  CalibrateCall(const Calibrator* calibrator, ServiceMetrics* metrics,
+                const grpc::ByteBuffer* request, grpc::ByteBuffer* response,
+                const Caller& caller, MemoryBudget* budget,
+                int64_t budget_bytes,
                 std::chrono::system_clock::time_point deadline)
       : calibrator_(calibrator),
+        metrics_(metrics),
         out_(response),
         caller_(caller),
         budget_(budget),
@@ -114,7 +116,7 @@ class CalibrateCall {
     return grpc::Status::OK;
   }
 
-  // Logs the outcome and finishes the call through reactor.
+  // Logs and counts the outcome and finishes the call through reactor.
   void Finish(const grpc::Status& status, grpc::ServerUnaryReactor* reactor) {
     const v1::Problem& problem = request_.problem();
     std::string outcome =
@@ -132,6 +134,7 @@ class CalibrateCall {
                                  ToolName(problem.robot(), problem.tool()),
                                  problem.poses_size(), outcome,
                                  MillisecondsSince(start_));
+    metrics_->Finished(Rpc::kCalibrate, status.error_code(), start_);
     if (!status.ok()) {
       reactor->Finish(status);
       return;
@@ -150,6 +153,7 @@ class CalibrateCall {
   }
 
   const Calibrator* const calibrator_;
+  ServiceMetrics* const metrics_;
   grpc::ByteBuffer* const out_;
   const Caller caller_;
   MemoryBudget* const budget_;
@@ -199,6 +203,7 @@ class CalibrateReactor final : public grpc::ServerUnaryReactor {
 grpc::ServerUnaryReactor* CalibrateHandler::Calibrate(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
     grpc::ByteBuffer* response, const Caller& caller) {
+  const Clock::time_point start = Clock::now();
   // Counted before anything is parsed: a request of 10^6 empty poses is
   // 2 MB on the wire and would take hundreds of MB parsed.
   const RequestCounts counts = ScanCalibrateRequest(*request);
@@ -220,13 +225,14 @@ grpc::ServerUnaryReactor* CalibrateHandler::Calibrate(
   if (!refused.ok()) {
     LOG(INFO) << absl::StrFormat("Calibrate poses=%d: %s", counts.poses,
                                  Outcome(refused));
+    metrics_->Finished(Rpc::kCalibrate, refused.error_code(), start);
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
     reactor->Finish(refused);
     return reactor;
   }
   auto call = std::make_unique<CalibrateCall>(
-      calibrator_, request, response, caller, budget_, counts.EstimatedBytes(),
-      context->deadline());
+      calibrator_, metrics_, request, response, caller, budget_,
+      counts.EstimatedBytes(), context->deadline());
   if (grpc::Status refused = call->Admit(); !refused.ok()) {
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
     call->Finish(refused, reactor);

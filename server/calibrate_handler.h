@@ -18,6 +18,7 @@
 #include "server/auth.h"
 #include "server/calibrator.h"
 #include "server/memory_budget.h"
+#include "server/service_metrics.h"
 #include "server/work_pool.h"
 
 namespace tcpcal {
@@ -30,8 +31,11 @@ class CalibrateHandler {
 
   // None is owned; all must outlive the handler's last call.
   CalibrateHandler(const Calibrator* calibrator, WorkPool* solver,
-                   MemoryBudget* budget)
-      : calibrator_(calibrator), solver_(solver), budget_(budget) {}
+                   MemoryBudget* budget, ServiceMetrics* metrics)
+      : calibrator_(calibrator),
+        solver_(solver),
+        budget_(budget),
+        metrics_(metrics) {}
 
   // INVALID_ARGUMENT for bytes that do not parse as a CalibrateRequest or an
   // invalid problem (the message names the field), RESOURCE_EXHAUSTED for a
@@ -49,6 +53,7 @@ class CalibrateHandler {
   const Calibrator* const calibrator_;
   WorkPool* const solver_;
   MemoryBudget* const budget_;
+  ServiceMetrics* const metrics_;
 };
 
 }  // namespace tcpcal

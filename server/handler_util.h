@@ -17,6 +17,7 @@
 #include "absl/strings/string_view.h"
 #include "glog/logging.h"
 #include "server/auth.h"
+#include "server/service_metrics.h"
 #include "server/work_pool.h"
 #include "store/store.h"
 
@@ -83,12 +84,14 @@ class RefusedStream final
 // a request that does not parse is INVALID_ARGUMENT with a message (gRPC's
 // typed handlers answer it UNIMPLEMENTED with none). It owns the parsed
 // request, the response and who is calling, and deletes itself when gRPC
-// is done with it.
+// is done with it. With metrics, its end is counted there as a call of rpc
+// (status code and the time since it was made).
 template <typename Request, typename Response>
 class LibraryCall final : public grpc::ServerUnaryReactor {
  public:
-  LibraryCall(grpc::CallbackServerContext* context, grpc::ByteBuffer* out)
-      : context_(context), out_(out) {}
+  LibraryCall(grpc::CallbackServerContext* context, grpc::ByteBuffer* out,
+              ServiceMetrics* metrics = nullptr, Rpc rpc = Rpc::kGetTool)
+      : context_(context), out_(out), metrics_(metrics), rpc_(rpc) {}
 
   // Parses bytes into the request; INVALID_ARGUMENT naming the message
   // type when they do not parse.
@@ -109,15 +112,16 @@ class LibraryCall final : public grpc::ServerUnaryReactor {
 
   // Serializes the response when status is OK, and finishes the call.
   void Reply(const grpc::Status& status) {
+    grpc::Status final_status = status;
     if (status.ok()) {
       bool own_buffer = false;
-      const grpc::Status serialized =
-          grpc::SerializationTraits<Response>::Serialize(response_, out_,
-                                                         &own_buffer);
-      Finish(serialized);
-      return;
+      final_status = grpc::SerializationTraits<Response>::Serialize(
+          response_, out_, &own_buffer);
     }
-    Finish(status);
+    if (metrics_ != nullptr) {
+      metrics_->Finished(rpc_, final_status.error_code(), start_);
+    }
+    Finish(final_status);
   }
 
   const Request& request() const { return request_; }
@@ -130,6 +134,9 @@ class LibraryCall final : public grpc::ServerUnaryReactor {
  private:
   grpc::CallbackServerContext* const context_;
   grpc::ByteBuffer* const out_;
+  ServiceMetrics* const metrics_;
+  const Rpc rpc_;
+  const Clock::time_point start_ = Clock::now();
   Request request_;
   Response response_;
   Caller caller_;

@@ -32,7 +32,8 @@ bool LoosensDriftLimit(const v1::DriftLimit& requested,
                        const DriftLimitValues& defaults);
 
 // The tool record a save of result appends: the result's TCP, covariance,
-// method and statistics, the request's note and request id, and who saves.
+// method, statistics and residuals, the request's note and request id, and
+// who saves.
 v1::ToolRecord RecordOf(const v1::CalibrateRequest& request,
                         const v1::Result& result,
                         const std::string& saved_by = "");

@@ -14,6 +14,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "glog/logging.h"
+#include "server/observed_store.h"
 #include "store/open_store.h"
 
 namespace tcpcal {
@@ -125,7 +126,10 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   absl::StatusOr<std::unique_ptr<Store>> store =
       OpenStore(config.db_path, store_options);
   if (!store.ok()) return store.status();
-  server->store_ = *std::move(store);
+  server->store_ =
+      std::make_unique<ObservedStore>(*std::move(store), &server->registry_);
+  server->service_metrics_ =
+      std::make_unique<ServiceMetrics>(&server->registry_);
 
   const int threads =
       config.threads > 0
@@ -146,7 +150,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   server->calibration_ = std::make_unique<CalibrationServiceImpl>(
       server->solver_.get(), server->library_reads_.get(),
       server->library_writes_.get(), server->store_.get(), server->store_.get(),
-      config.limits, server->admission_.get());
+      config.limits, server->admission_.get(), server->service_metrics_.get());
+  server->AddGauges();
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -183,6 +188,23 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
   const size_t colon = config.listen.rfind(':');
   server->address_ =
       absl::StrCat(config.listen.substr(0, colon), ":", server->port_);
+  if (!config.http.listen.empty()) {
+    grpc::ChannelArguments args;
+    // The API answers what the RPC answers, however big.
+    args.SetMaxReceiveMessageSize(-1);
+    // Served like the gRPC port: with its certificate, client CAs and
+    // tokens.
+    HttpConfig http_config = config.http;
+    http_config.tls_cert_file = config.tls_cert_file;
+    http_config.tls_key_file = config.tls_key_file;
+    http_config.tls_client_ca_file = config.tls_client_ca_file;
+    http_config.allow_insecure_remote = config.allow_insecure_remote;
+    absl::StatusOr<std::unique_ptr<HttpServer>> http =
+        HttpServer::Start(http_config, server->server_->InProcessChannel(args),
+                          &server->registry_, server->auth_.get());
+    if (!http.ok()) return http.status();  // ~Server stops the rest
+    server->http_ = *std::move(http);
+  }
   server->server_->GetHealthCheckService()->SetServingStatus(true);
   Server* const s = server.get();
   const std::chrono::milliseconds interval = config.health_interval;
@@ -197,12 +219,44 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(
                                    config.auth_tokens_file))
             << "), " << threads << " solver threads, tool library "
             << server->store_->Describe();
+  if (server->http_) {
+    LOG(INFO) << "HTTP (API, /metrics, the page) on " << server->http_url();
+  }
   if (!tls && !IsLoopbackListen(config.listen)) {
     LOG(WARNING) << "serving " << server->address_
                  << " without TLS (--allow-insecure-remote): tokens and "
                     "tool data cross the network in the clear";
   }
   return server;
+}
+
+void Server::AddGauges() {
+  // Read through the members, which Shutdown resets (0 from then on).
+  for (std::unique_ptr<WorkPool>* pool :
+       {&solver_, &library_reads_, &library_writes_}) {
+    const std::string name = pool == &solver_          ? "solver"
+                             : pool == &library_reads_ ? "library-reads"
+                                                       : "library-writes";
+    registry_.AddGaugeFunction(
+        "tcpcal_pool_queued_tasks",
+        "Tasks waiting for a thread of the server's pools (solver: solves "
+        "and stream slices; library: tool- and robot-model library calls).",
+        {{"pool", name}}, [pool] { return *pool ? (*pool)->queued() : 0; });
+    registry_.AddGaugeFunction(
+        "tcpcal_pool_running_tasks", "Tasks running on the server's pools.",
+        {{"pool", name}}, [pool] { return *pool ? (*pool)->running() : 0; });
+    registry_.AddGaugeFunction(
+        "tcpcal_pool_threads", "Threads of the server's pools.",
+        {{"pool", name}}, [pool] { return *pool ? (*pool)->threads() : 0; });
+  }
+  registry_.AddGaugeFunction("tcpcal_open_streams",
+                             "CalibrateBatch streams being served.", {},
+                             [this] { return calibration_->open_streams(); });
+  registry_.AddGaugeFunction(
+      "process_resident_memory_bytes",
+      "Resident memory of the server process (VmRSS of /proc/self/status), "
+      "bytes.",
+      {}, [] { return metrics::ResidentMemoryBytes(); });
 }
 
 void Server::WatchStore(std::chrono::milliseconds interval) {
@@ -241,7 +295,10 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   }
   health_wake_.notify_all();
   if (health_.joinable()) health_.join();
+  // HTTP requests arriving from here on get the RPCs' refusal (UNAVAILABLE,
+  // 503); the HTTP threads are joined once the calls they made have ended.
   server_->Shutdown(std::chrono::system_clock::now() + grace);
+  if (http_) http_->Stop();
   // Every call has ended, so nothing submits any more; run what is queued.
   solver_.reset();
   library_reads_.reset();

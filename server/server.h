@@ -15,7 +15,10 @@
 #include "server/admission.h"
 #include "server/auth.h"
 #include "server/echo_service.h"
+#include "server/http_server.h"
+#include "server/metrics.h"
 #include "server/service.h"
+#include "server/service_metrics.h"
 
 namespace grpc {
 class Server;
@@ -61,6 +64,11 @@ struct ServerConfig {
   // gRPC's own memory for the server's connections (its read buffers);
   // <= 0: gRPC's default (unbounded).
   int64_t grpc_memory_bytes = int64_t{256} << 20;
+
+  // The HTTP front end (http_server.h): the JSON API, /metrics and the web
+  // page; off while http.listen is empty. Its TLS files and
+  // allow_insecure_remote are the ones above (Start copies them).
+  HttpConfig http;
 };
 
 // Whether a --listen address is a loopback one: 127.0.0.0/8, [::1],
@@ -84,6 +92,11 @@ class Server {
   int port() const { return port_; }
   // HOST:PORT actually bound.
   const std::string& address() const { return address_; }
+  // The HTTP front end's http://HOST:PORT/, or empty without one.
+  std::string http_url() const { return http_ ? http_->url() : ""; }
+
+  // The server's metrics, as /metrics renders them.
+  const metrics::Registry& metrics() const { return registry_; }
 
   // Health turns NOT_SERVING (for good), new calls are refused, calls in flight
   // get until grace to finish and are then cancelled (their solves stop), the
@@ -92,9 +105,14 @@ class Server {
 
  private:
   Server() = default;
+  // The gauges read at each scrape: pools, streams, memory.
+  void AddGauges();
   // The health thread: pings the store every interval, sets health.
   void WatchStore(std::chrono::milliseconds interval);
 
+  // Declared first, so that it outlives everything that counts into it.
+  metrics::Registry registry_;
+  std::unique_ptr<ServiceMetrics> service_metrics_;
   std::unique_ptr<Store> store_;
   std::unique_ptr<Authenticator> auth_;
   std::unique_ptr<Admission> admission_;
@@ -104,6 +122,8 @@ class Server {
   std::unique_ptr<CalibrationServiceImpl> calibration_;
   std::unique_ptr<EchoServiceImpl> echo_;
   std::unique_ptr<grpc::Server> server_;
+  // After server_: its in-process channel reaches server_.
+  std::unique_ptr<HttpServer> http_;
   int port_ = 0;
   std::string address_;
   bool shut_down_ = false;

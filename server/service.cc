@@ -7,25 +7,32 @@ namespace tcpcal {
 CalibrationServiceImpl::CalibrationServiceImpl(
     WorkPool* solver, WorkPool* library_reads, WorkPool* library_writes,
     ToolStore* tools, RobotModelStore* models, const ServiceLimits& limits,
-    const Admission* admission)
+    const Admission* admission, ServiceMetrics* metrics)
     : limits_(limits),
       admission_(admission),
+      metrics_(metrics),
       budget_(limits_.server_budget_bytes),
       model_cache_(models),
       save_policy_(tools, limits_.drift_limit),
-      calibrator_(&limits_, &model_cache_, &save_policy_),
-      calibrate_(&calibrator_, solver, &budget_),
-      batch_(&calibrator_, solver, &budget_),
+      calibrator_(&limits_, &model_cache_, &save_policy_, metrics_),
+      calibrate_(&calibrator_, solver, &budget_, metrics_),
+      batch_(&calibrator_, solver, &budget_, metrics_),
       tool_library_(library_reads, library_writes, tools, &save_policy_),
       robot_models_(library_reads, library_writes, models, &model_cache_) {}
+
+grpc::Status CalibrationServiceImpl::Admit(grpc::CallbackServerContext* context,
+                                           Rpc rpc, Caller* caller) const {
+  metrics_->Started(rpc);
+  return admission_->Admit(context, rpc, caller);
+}
 
 template <typename Call, typename Handler>
 grpc::ServerUnaryReactor* CalibrationServiceImpl::Library(
     grpc::CallbackServerContext* context, Rpc rpc,
     const grpc::ByteBuffer* request, grpc::ByteBuffer* response,
     Handler handler) {
-  auto* call = new Call(context, response);
-  grpc::Status status = admission_->Admit(context, rpc, call->caller());
+  auto* call = new Call(context, response, metrics_, rpc);
+  grpc::Status status = Admit(context, rpc, call->caller());
   if (status.ok()) status = call->Parse(request);
   if (!status.ok()) {
     if (status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
@@ -41,11 +48,12 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::Library(
 grpc::ServerUnaryReactor* CalibrationServiceImpl::Calibrate(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
     grpc::ByteBuffer* response) {
+  const Clock::time_point start = Clock::now();
   Caller caller;
-  if (grpc::Status refused =
-          admission_->Admit(context, Rpc::kCalibrate, &caller);
+  if (grpc::Status refused = Admit(context, Rpc::kCalibrate, &caller);
       !refused.ok()) {
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    metrics_->Finished(Rpc::kCalibrate, refused.error_code(), start);
     reactor->Finish(refused);
     return reactor;
   }
@@ -54,10 +62,11 @@ grpc::ServerUnaryReactor* CalibrationServiceImpl::Calibrate(
 
 grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>*
 CalibrationServiceImpl::CalibrateBatch(grpc::CallbackServerContext* context) {
+  const Clock::time_point start = Clock::now();
   Caller caller;
-  if (grpc::Status refused =
-          admission_->Admit(context, Rpc::kCalibrateBatch, &caller);
+  if (grpc::Status refused = Admit(context, Rpc::kCalibrateBatch, &caller);
       !refused.ok()) {
+    metrics_->Finished(Rpc::kCalibrateBatch, refused.error_code(), start);
     return new RefusedStream(refused);
   }
   return batch_.CalibrateBatch(context, caller);

@@ -27,6 +27,7 @@
 #include "server/model_cache.h"
 #include "server/robot_model_handlers.h"
 #include "server/save_policy.h"
+#include "server/service_metrics.h"
 #include "server/tool_library_handlers.h"
 #include "server/work_pool.h"
 #include "store/store.h"
@@ -60,12 +61,12 @@ class CalibrationServiceImpl final
  public:
   // solver runs the solves; library_reads and library_writes the tool- and
   // model-library calls (reads never queue behind saves). admission decides
-  // who may call what. None is owned; all must outlive the service's last
-  // call.
+  // who may call what; metrics counts every call. None is owned; all must
+  // outlive the service's last call.
   CalibrationServiceImpl(WorkPool* solver, WorkPool* library_reads,
                          WorkPool* library_writes, ToolStore* tools,
                          RobotModelStore* models, const ServiceLimits& limits,
-                         const Admission* admission);
+                         const Admission* admission, ServiceMetrics* metrics);
 
   grpc::ServerUnaryReactor* Calibrate(grpc::CallbackServerContext* context,
                                       const grpc::ByteBuffer* request,
@@ -105,6 +106,9 @@ class CalibrationServiceImpl final
       grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
       grpc::ByteBuffer* response) override;
 
+  // CalibrateBatch streams being served.
+  int open_streams() const { return batch_.active_streams(); }
+
  private:
   // A library call of rpc: admitted, parsed into a Call, then handler(call);
   // otherwise finished with the refusal.
@@ -114,8 +118,14 @@ class CalibrationServiceImpl final
                                     grpc::ByteBuffer* response,
                                     Handler handler);
 
+  // Counts the call of rpc as started, then asks admission_ whether it may
+  // go ahead: every call passes here before its handler does any work.
+  grpc::Status Admit(grpc::CallbackServerContext* context, Rpc rpc,
+                     Caller* caller) const;
+
   const ServiceLimits limits_;
   const Admission* const admission_;
+  ServiceMetrics* const metrics_;
   MemoryBudget budget_;
   ModelCache model_cache_;
   const SavePolicy save_policy_;

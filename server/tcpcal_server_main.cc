@@ -85,6 +85,18 @@ DEFINE_int32(shutdown_grace_ms, 5000,
 DEFINE_bool(echo, false,
             "serve tcpcal.v1.EchoService (bare gRPC cost, for benchmarks; "
             "tcpcal-bench load turns it on)");
+DEFINE_string(http, "",
+              "HOST:PORT to serve the tool library's web page (/), its "
+              "read-only JSON API (/api/v1/tools...) and Prometheus metrics "
+              "(/metrics) on; off when empty. Like --listen: a loopback "
+              "address (127.0.0.1:8080) unless TLS is on, over TLS with "
+              "--tls_cert/--tls_key (and client certificates with "
+              "--tls_client_ca), the API and /metrics needing a reader token "
+              "with --auth_tokens; port 0 picks a free port (printed on "
+              "stdout)");
+DEFINE_int32(http_threads, 4,
+             "HTTP connections served at once (each kept-alive connection "
+             "holds one)");
 
 namespace {
 
@@ -268,6 +280,7 @@ int main(int argc, char** argv) {
       !Positive("batch_window", FLAGS_batch_window) ||
       !Positive("max_streams", FLAGS_max_streams) ||
       !Positive("db_connections", FLAGS_db_connections) ||
+      !Positive("http_threads", FLAGS_http_threads) ||
       !Positive("stream_budget_mb", FLAGS_stream_budget_mb) ||
       !Positive("server_budget_mb", FLAGS_server_budget_mb) ||
       !Positive("grpc_memory_mb", FLAGS_grpc_memory_mb) ||
@@ -312,6 +325,8 @@ int main(int argc, char** argv) {
   config.tls_client_ca_file = FLAGS_tls_client_ca;
   config.auth_tokens_file = FLAGS_auth_tokens;
   config.allow_insecure_remote = FLAGS_allow_insecure_remote;
+  config.http.listen = FLAGS_http;
+  config.http.threads = FLAGS_http_threads;
 
   absl::StatusOr<std::unique_ptr<tcpcal::Server>> server =
       tcpcal::Server::Start(config);
@@ -319,8 +334,12 @@ int main(int argc, char** argv) {
     std::cerr << "tcpcal-server: " << server.status().message() << "\n";
     return 1;
   }
-  // The one line on stdout: scripts and tests read the bound address here.
-  std::printf("tcpcal-server listening on %s\n", (*server)->address().c_str());
+  // The one line on stdout: scripts and tests read the bound address here,
+  // and the HTTP front end's URL after it when there is one.
+  const std::string http_url = (*server)->http_url();
+  std::printf("tcpcal-server listening on %s%s%s\n",
+              (*server)->address().c_str(), http_url.empty() ? "" : ", ",
+              http_url.c_str());
   std::fflush(stdout);
 
   int signal_number = 0;

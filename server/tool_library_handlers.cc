@@ -152,6 +152,7 @@ void ToolLibraryHandlers::ListTools(ListToolsCall* call) {
       response->set_next_page_token(ListPageToken(last.robot(), last.tool()));
     }
     for (v1::ToolRecord& record : page->records) {
+      record.clear_residuals();  // a summary (tool_library.proto)
       *response->add_tools() = std::move(record);
     }
     return grpc::Status::OK;
