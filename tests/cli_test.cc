@@ -9,9 +9,11 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "tcpcal/v1/calibration.pb.h"
 #include "tests/support/command.h"
+#include "tests/support/temp_dir.h"
 
 namespace {
 
@@ -24,6 +26,19 @@ using tcpcal::testing::ReadFile;
 
 CliRun Tcpcal(const std::string& args) {
   return tcpcal::testing::RunCommand(TCPCAL_CLI, args);
+}
+
+// The helpers behind the tcpcal command, beside it in the build tree.
+const fs::path kCliDir = fs::path(TCPCAL_CLI).parent_path();
+const fs::path kSolveHelper = kCliDir / "tcpcal-solve";
+const fs::path kRemoteHelper = kCliDir / "tcpcal-remote";
+
+// The shared libraries a binary loads, as the dynamic loader lists them.
+std::string LoadedLibraries(const fs::path& binary) {
+  return tcpcal::testing::RunCommand(
+             "/usr/bin/env",
+             "LD_TRACE_LOADED_OBJECTS=1 '" + binary.string() + "'")
+      .out;
 }
 
 tcpcal::v1::BatchResponse ParseJson(const std::string& json) {
@@ -121,6 +136,100 @@ TEST(Cli, HelpNamesEveryOption) {
   EXPECT_EQ(Tcpcal("--version").code, 0);
 }
 
+TEST(Cli, AMisspeltFlagOrCommandGetsDidYouMean) {
+  CliRun run = Tcpcal("solve --lsos none " + kDatasets + "/four_point.csv");
+  EXPECT_EQ(run.code, 2);
+  EXPECT_EQ(run.err,
+            "tcpcal solve: unknown option --lsos; did you mean --loss?\n"
+            "Run `tcpcal solve --help` for usage.\n");
+  run = Tcpcal("solve --outlier-treshold 3 " + kDatasets + "/four_point.csv");
+  EXPECT_NE(run.err.find("did you mean --outlier-threshold?"),
+            std::string::npos)
+      << run.err;
+  run = Tcpcal("slove " + kDatasets + "/four_point.csv");
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("tcpcal: unknown command 'slove'; did you mean "
+                         "'solve'?"),
+            std::string::npos)
+      << run.err;
+  run = Tcpcal("tools lsit");
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("tcpcal tools: unknown subcommand 'lsit'; did you "
+                         "mean 'list'?"),
+            std::string::npos)
+      << run.err;
+  run = Tcpcal("tools show r1");
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("tcpcal tools show: missing TOOL"), std::string::npos)
+      << run.err;
+}
+
+TEST(Cli, EveryCommandsHelpComesFromItsFlags) {
+  for (const char* command :
+       {"solve", "tools", "tools list", "tools show", "tools history",
+        "tools delete", "models", "models save", "models list", "models show",
+        "models history", "models delete"}) {
+    const CliRun help = Tcpcal(std::string("help ") + command);
+    EXPECT_EQ(help.code, 0) << command;
+    EXPECT_EQ(help.out.find(std::string("usage: tcpcal ") + command), 0u)
+        << help.out;
+    const CliRun dashed = Tcpcal(std::string(command) + " --help");
+    EXPECT_EQ(dashed.out, help.out) << command;
+    std::istringstream lines(help.out);
+    for (std::string line; std::getline(lines, line);) {
+      EXPECT_LE(line.size(), 80u) << command << ": " << line;
+    }
+  }
+  // Each flag with its unit and its default.
+  const CliRun solve = Tcpcal("solve --help");
+  for (const char* entry :
+       {"--sigma MM", "--loss-scale MM", "--timeout S", "--threads N",
+        "default: cauchy", "default: pivot", "default: text",
+        "--server HOST[:PORT]", "port 50051 when none is given"}) {
+    EXPECT_NE(solve.out.find(entry), std::string::npos) << entry;
+  }
+}
+
+TEST(Cli, AnUnreachableServerIsOnePlainSentence) {
+  for (const std::string& command : std::vector<std::string>{
+           "tools list --timeout 2", "models list --timeout 2",
+           "solve --quiet --timeout 2 " + kDatasets + "/four_point.csv"}) {
+    const CliRun run = Tcpcal(command + " --server 127.0.0.1:1");
+    EXPECT_EQ(run.code, 3) << command << run.err;
+    EXPECT_NE(run.err.find("cannot reach tcpcal-server at 127.0.0.1:1: check "
+                           "that it is running on 127.0.0.1 and listening on "
+                           "port 1"),
+              std::string::npos)
+        << run.err;
+    // No gRPC jargon, one line.
+    EXPECT_EQ(run.err.find("failed to connect"), std::string::npos) << run.err;
+    EXPECT_EQ(run.err.find("handshaker"), std::string::npos) << run.err;
+    EXPECT_EQ(run.err.find('\n'), run.err.size() - 1) << run.err;
+  }
+}
+
+TEST(Cli, SeveralServersEachGetTheDefaultPortAndOneSentence) {
+  // Neither 127.0.0.3 nor 127.0.0.1:1 listens: the message names both
+  // addresses as tried, the first with the default port.
+  const CliRun run =
+      Tcpcal("tools list --server 127.0.0.3,127.0.0.1:1 --timeout 2");
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_NE(run.err.find("cannot reach any of the tcpcal-servers at "
+                         "127.0.0.3:50051,127.0.0.1:1: check that they are "
+                         "running"),
+            std::string::npos)
+      << run.err;
+  EXPECT_EQ(run.err.find('\n'), run.err.size() - 1) << run.err;
+}
+
+TEST(Cli, AServerWithoutAPortIsOnTheServersDefaultPort) {
+  // Nothing listens on 127.0.0.3 (a server on 127.0.0.1:50051 is not there
+  // either): the message names the address tried.
+  const CliRun run = Tcpcal("tools list --server 127.0.0.3 --timeout 2");
+  EXPECT_EQ(run.code, 3) << run.err;
+  EXPECT_NE(run.err.find("at 127.0.0.3:50051:"), std::string::npos) << run.err;
+}
+
 TEST(Cli, BaseToolAndDirectMethods) {
   const CliRun base = Tcpcal("solve --format json --reference-tcp 0,0,250 " +
                              kDatasets + "/base_tool.csv");
@@ -153,6 +262,89 @@ TEST(Cli, PairwiseFormulationAgreesWithPivot) {
   EXPECT_NEAR(a.x(), b.x(), 0.3);
   EXPECT_NEAR(a.y(), b.y(), 0.3);
   EXPECT_NEAR(a.z(), b.z(), 0.3);
+}
+
+// Each binary behind the command loads only what its commands need:
+// gRPC only where a server is used, nothing heavy for help and usage.
+TEST(CliBinaries, GrpcOnlyWhereAServerIsUsed) {
+  const std::string front = LoadedLibraries(TCPCAL_CLI);
+  const std::string solve = LoadedLibraries(kSolveHelper);
+  const std::string remote = LoadedLibraries(kRemoteHelper);
+  ASSERT_NE(front.find("libc.so"), std::string::npos) << front;
+  for (const char* library : {"libprotobuf", "libgrpc", "libceres", "libabsl",
+                              "libglog", "liburdfdom", "libstdc++"}) {
+    EXPECT_EQ(front.find(library), std::string::npos) << library << front;
+  }
+  ASSERT_NE(solve.find("libc.so"), std::string::npos) << solve;
+  EXPECT_EQ(solve.find("libgrpc"), std::string::npos) << solve;
+  EXPECT_NE(remote.find("libgrpc"), std::string::npos) << remote;
+}
+
+TEST(CliBinaries, EachRunsTheWholeCommandLineOnItsOwn) {
+  const std::string args = "solve --format json " + kDatasets + "/fleet.csv";
+  const CliRun front = Tcpcal(args);
+  ASSERT_EQ(front.code, 0) << front.err;
+  for (const fs::path& helper : {kSolveHelper, kRemoteHelper}) {
+    const CliRun run = tcpcal::testing::RunCommand(helper.string(), args);
+    EXPECT_EQ(run.code, 0) << helper << run.err;
+    EXPECT_EQ(run.out, front.out) << helper;
+    const CliRun help =
+        tcpcal::testing::RunCommand(helper.string(), "solve --help");
+    EXPECT_EQ(help.out, Tcpcal("solve --help").out) << helper;
+  }
+}
+
+// Copies the command's binaries into an installed tree: PREFIX/bin/tcpcal
+// and its helpers in PREFIX/libexec/tcpcal (or wherever `helpers` says).
+void Install(const fs::path& prefix, bool helpers) {
+  fs::create_directories(prefix / "bin");
+  fs::copy_file(TCPCAL_CLI, prefix / "bin" / "tcpcal");
+  if (!helpers) return;
+  fs::create_directories(prefix / "libexec" / "tcpcal");
+  for (const fs::path& helper : {kSolveHelper, kRemoteHelper}) {
+    fs::copy_file(helper, prefix / "libexec" / "tcpcal" / helper.filename());
+  }
+}
+
+TEST(CliBinaries, WorksInstalledElsewhereAndThroughALink) {
+  const tcpcal::testing::ScopedTempDir tmp("tcpcal-cli-test-install");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const fs::path prefix = tmp.path() / "opt" / "tcpcal";
+  Install(prefix, true);
+  fs::create_directories(tmp.path() / "links");
+  fs::create_symlink(prefix / "bin" / "tcpcal",
+                     tmp.path() / "links" / "tcpcal");
+  const std::string args =
+      "solve --format json " + kDatasets + "/twelve_noisy.csv";
+  const CliRun expected = Tcpcal(args);
+  ASSERT_EQ(expected.code, 0) << expected.err;
+  for (const fs::path& tcpcal :
+       {prefix / "bin" / "tcpcal", tmp.path() / "links" / "tcpcal"}) {
+    const CliRun run = tcpcal::testing::RunCommand(tcpcal.string(), args);
+    EXPECT_EQ(run.code, 0) << tcpcal << run.err;
+    EXPECT_EQ(run.out, expected.out) << tcpcal;
+  }
+}
+
+TEST(CliBinaries, AMissingHelperIsNamed) {
+  const tcpcal::testing::ScopedTempDir tmp("tcpcal-cli-test-no-helpers");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  Install(tmp.path(), false);
+  const std::string tcpcal = (tmp.path() / "bin" / "tcpcal").string();
+  // Help needs no helper.
+  EXPECT_EQ(tcpcal::testing::RunCommand(tcpcal, "help solve").code, 0);
+  CliRun run = tcpcal::testing::RunCommand(
+      tcpcal, "solve " + kDatasets + "/four_point.csv");
+  EXPECT_EQ(run.code, 127);
+  EXPECT_NE(run.err.find("tcpcal-solve"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find((tmp.path() / "bin" / "tcpcal-solve").string()),
+            std::string::npos)
+      << run.err;
+  EXPECT_NE(run.err.find("libexec/tcpcal/tcpcal-solve"), std::string::npos)
+      << run.err;
+  run = tcpcal::testing::RunCommand(tcpcal, "tools list");
+  EXPECT_EQ(run.code, 127);
+  EXPECT_NE(run.err.find("tcpcal-remote"), std::string::npos) << run.err;
 }
 
 }  // namespace
