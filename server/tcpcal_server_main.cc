@@ -90,6 +90,8 @@ const std::map<std::string, std::string> kValueNames = {
     {"drift_max_mm", "MM"},
     {"drift_max_sigmas", "SIGMA"},
     {"shutdown_grace_ms", "MS"},
+    {"http", "HOST:PORT"},
+    {"http_threads", "N"},
 };
 
 std::string Kebab(std::string name) {
