@@ -254,6 +254,8 @@ class PageTest(unittest.TestCase):
         self.assertIn("outliers", spindle.text)
         summary = d.find_element("id", "fleet-summary").text
         self.assertIn("1 drifted over the limit", summary)
+        # Every row shown: no "Show more".
+        self.assertFalse(d.find_element("id", "more").is_displayed())
         # Filtering by robot, then sorting by RMS, descending.
         box = d.find_element("id", "filter-robot")
         box.send_keys("r1")
