@@ -135,6 +135,8 @@ const std::map<std::string, std::string> kValueNames = {
     {"server_budget_mb", "MIB"},
     {"grpc_memory_mb", "MIB"},
     {"stream_idle_timeout_s", "S"},
+    {"http", "HOST:PORT"},
+    {"http_threads", "N"},
 };
 
 std::string Kebab(std::string name) {
