@@ -14,6 +14,13 @@ add_library(tcpcal_solver
   internal/pairwise_model.cc
   internal/base_tool.cc
   internal/direct_input.cc
+  # Stage 2, the tool frame: its rows, its start, fit and summary.
+  internal/rotation_manifold.cc
+  internal/frame_rows.cc
+  internal/frame_information.cc
+  internal/frame_start.cc
+  internal/frame_fit.cc
+  internal/frame_summary.cc
   # The stages of Solve(), in order.
   internal/fit_state.cc
   internal/observability.cc

@@ -10,11 +10,16 @@
 //   internal/repetitions.h     each group alone
 #include "solver/calibration.h"
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "solver/internal/direct_input.h"
 #include "solver/internal/fit_state.h"
+#include "solver/internal/frame_fit.h"
+#include "solver/internal/frame_start.h"
+#include "solver/internal/frame_summary.h"
 #include "solver/internal/initial_guess.h"
 #include "solver/internal/observability.h"
 #include "solver/internal/refine.h"
@@ -24,6 +29,40 @@
 #include "solver/internal/validation.h"
 
 namespace tcpcal {
+namespace {
+
+// Stage 2: the tool frame. The closed-form stages run on the touch rows
+// alone (they start the TCP and the pins), then the frame stages take every
+// row into one Ceres problem.
+void SolveToolFrame(const SolveOptions& options, internal::FitState* fit,
+                    SolveResult* result) {
+  fit->touch = std::make_unique<internal::FitState>();
+  internal::FitState& touch = *fit->touch;
+  touch.model = internal::TouchRowsModel(fit->model->data(), &fit->touch_rows);
+  touch.pose_count = static_cast<int>(fit->touch_rows.size());
+  touch.tool_poses = touch.pose_count;
+  if (!internal::CheckObservability(options, &touch, result) ||
+      !internal::InitialGuess(options, &touch, result)) {
+    return;
+  }
+  if (options.loss != LossType::kNone) {
+    internal::RobustFit(options, &touch, result);
+  }
+  fit->unknowns = touch.unknowns;
+  if (!internal::StartFrame(options, fit, result) ||
+      !internal::FitFrame(options, fit, result) ||
+      !internal::SummariseFrame(options, fit, result)) {
+    return;
+  }
+  // Each group's TCP from its touch rows alone, without the final outliers.
+  touch.outlier.assign(touch.pose_count, false);
+  for (int k = 0; k < touch.pose_count; ++k) {
+    touch.outlier[k] = fit->outlier[fit->touch_rows[k]];
+  }
+  internal::SolveGroupsAlone(options, touch, result);
+}
+
+}  // namespace
 
 bool SolveOptions::IsValid(std::string* error) const {
   auto fail = [error](const char* message) {
@@ -41,6 +80,12 @@ bool SolveOptions::IsValid(std::string* error) const {
   }
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) {
     return fail("rank_tolerance must be in (0, 1)");
+  }
+  if (!(jog_sigma_mm > 0.0) || !std::isfinite(jog_sigma_mm)) {
+    return fail("jog_sigma_mm must be a finite number > 0");
+  }
+  if (!(max_rotation_stddev_deg > 0.0)) {
+    return fail("max_rotation_stddev_deg must be > 0");
   }
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (!(max_solver_time_s >= 0.0))
@@ -60,13 +105,20 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   }
   if (problem.method == Method::kDirectCad) {
     internal::SolveDirectCad(problem, &result);
+    if (result.status == SolveStatus::kOk && problem.cad_frame) {
+      internal::ReportCadFrame(*problem.cad_frame, &result);
+    }
     return result;
   }
   // Each stage returns false when it has given the result its final status
   // (invalid input, underdetermined, failed).
   internal::FitState fit;
-  if (!internal::PrepareFit(problem, options, &fit, &result) ||
-      !internal::CheckObservability(options, &fit, &result) ||
+  if (!internal::PrepareFit(problem, options, &fit, &result)) return result;
+  if (fit.model->data().has_frame) {
+    SolveToolFrame(options, &fit, &result);
+    return result;
+  }
+  if (!internal::CheckObservability(options, &fit, &result) ||
       !internal::InitialGuess(options, &fit, &result)) {
     return result;
   }
@@ -78,6 +130,8 @@ SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   }
   if (!internal::Summarise(options, &fit, &result)) return result;
   internal::SolveGroupsAlone(options, fit, &result);
+  // No orientation rows: a CAD frame is the frame, as given.
+  if (problem.cad_frame) internal::ReportCadFrame(*problem.cad_frame, &result);
   return result;
 }
 
@@ -127,6 +181,36 @@ const char* ToString(Method method) {
       return "direct (CAD)";
     case Method::kDirectMeasured:
       return "direct (measured pin)";
+  }
+  return "?";
+}
+
+std::string RoleName(const FlangePose& pose) {
+  static constexpr char kAxes[] = "xyz";
+  const bool axis_ok = pose.tool_axis >= 0 && pose.tool_axis <= 2;
+  const char axis = axis_ok ? kAxes[pose.tool_axis] : '?';
+  const char sign = pose.axis_sign < 0 ? '-' : '+';
+  switch (pose.role) {
+    case PoseRole::kTool:
+      return "tool";
+    case PoseRole::kReference:
+      return "reference";
+    case PoseRole::kOrigin:
+      return "origin";
+    case PoseRole::kAxis:
+      return std::string("axis") + sign + axis;
+    case PoseRole::kJog:
+      return std::string("jog") + sign + axis;
+    case PoseRole::kPlane: {
+      const int normal = pose.plane_normal_axis;
+      if (!axis_ok || normal < 0 || normal > 2 || normal == pose.tool_axis) {
+        return std::string("plane?") + sign + axis;
+      }
+      const int other = 3 - normal - pose.tool_axis;
+      const int lo = std::min(other, pose.tool_axis);
+      const int hi = std::max(other, pose.tool_axis);
+      return std::string() + kAxes[lo] + kAxes[hi] + sign + axis;
+    }
   }
   return "?";
 }

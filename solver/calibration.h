@@ -30,7 +30,21 @@
 
 namespace tcpcal {
 
-enum class PoseRole { kTool, kReference };
+// What a pose teaches (datasets/FORMAT.md, "Tool orientation"). The
+// orientation roles add the tool rotation R (flange -> tool) to the unknowns:
+//
+//   kTool       the TCP touches the group's pin
+//   kReference  the reference tool's TCP touches it (base-tool method)
+//   kOrigin     the TCP touches it, and the group's jogs start here (FANUC)
+//   kAxis       a point s R k on the tool's half-axis k (s > 0) touches it
+//   kPlane      a point in a tool plane, on its named side, touches it
+//   kJog        the robot moved from the group's origin pose along the tool's
+//               half-axis k, orientation unchanged (positioning noise only)
+enum class PoseRole { kTool, kReference, kOrigin, kAxis, kPlane, kJog };
+
+// A jog row keeps its origin's orientation; one further off than this
+// (degrees) was not recorded as a jog and is refused.
+inline constexpr double kJogOrientationToleranceDeg = 0.1;
 
 // One recorded approach.
 struct FlangePose {
@@ -41,6 +55,12 @@ struct FlangePose {
   // Approach group: all poses of a group touch the same pin.
   int group = 0;
   PoseRole role = PoseRole::kTool;
+  // kAxis, kJog: the tool axis (0 x, 1 y, 2 z) and its side (+1 or -1).
+  // kPlane: the named side's axis and sign, and the axis normal to the plane
+  // (`xy+y`: tool_axis 1, axis_sign +1, plane_normal_axis 2).
+  int tool_axis = 2;
+  int axis_sign = 1;
+  int plane_normal_axis = -1;
 };
 
 enum class Method {
@@ -60,6 +80,16 @@ struct TcpPrior {
   Eigen::Matrix3d covariance_mm2 = Eigen::Matrix3d::Zero();
 };
 
+// A tool rotation (flange -> tool) with an optional uncertainty: the
+// orientation counterpart of TcpPrior.
+struct FramePrior {
+  Eigen::Matrix3d tool_rotation = Eigen::Matrix3d::Identity();
+  // Standard deviation per axis of the rotation error about the tool's own
+  // axes, radians. 0: no uncertainty given (taken as is by kDirectCad, not a
+  // prior for the other methods).
+  double sigma_rad = 0.0;
+};
+
 struct Problem {
   std::vector<FlangePose> poses;
   Method method = Method::kMultiApproach;
@@ -71,6 +101,13 @@ struct Problem {
   // kDirectCad: the given TCP. Other methods: a prior on the TCP when its
   // covariance is non-zero (ignored otherwise).
   std::optional<TcpPrior> cad_tcp;
+  // The tool frame's CAD rotation: kDirectCad takes it as given, the other
+  // methods use it as a prior when sigma_rad > 0.
+  std::optional<FramePrior> cad_frame;
+  // The tool is 5D on purpose (a torch, a nozzle): the spin about its one
+  // taught axis is left to the convention without making the frame
+  // UNDERDETERMINED.
+  bool free_spin = false;
 };
 
 struct SolveOptions {
@@ -100,6 +137,12 @@ struct SolveOptions {
   double rank_tolerance = 1e-4;
   // Warn when the largest angle between approach orientations is below this.
   double min_orientation_spread_deg = 15.0;
+  // Positioning noise of jog rows per axis, mm (the robot's repeatability):
+  // a jog's position miss is weighed with it, not with the touch noise.
+  double jog_sigma_mm = 0.03;
+  // A rotation about a tool axis whose standard deviation exceeds this is
+  // not determined (near-parallel taught axes, levers too short), degrees.
+  double max_rotation_stddev_deg = 1.0;
   int max_iterations = 100;
   // Stop the Ceres refinement (SOLVER_ABORT) after this many seconds; 0: no
   // limit. Lets a service honour deadlines.
@@ -138,6 +181,32 @@ struct GroupResult {
   Eigen::Vector3d tcp_in_flange = Eigen::Vector3d::Zero();
 };
 
+// The tool frame's orientation (stage 2), present when the problem has
+// orientation rows or a CAD frame.
+struct ToolFrameResult {
+  // kOk: tool_rotation and its covariance are valid. kUnderdetermined: the
+  // rotation about unobservable_axes_in_tool is fixed by the convention (the
+  // rotation closest to the flange's: the minimal one taking the flange's
+  // axis onto the taught one), the rest is estimated. Other values: see
+  // message; tool_rotation is not valid.
+  SolveStatus status = SolveStatus::kNotSolved;
+  std::string message = "Solve was not called";
+  // flange -> tool: its columns are the tool axes in the flange frame.
+  Eigen::Matrix3d tool_rotation = Eigen::Matrix3d::Identity();
+  // Covariance of the rotation error d (R_est = R_true Exp(d), d about the
+  // tool's own axes), rad^2; and of (TCP, d) together (mm, rad).
+  Eigen::Matrix3d rotation_covariance_rad2 = Eigen::Matrix3d::Zero();
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  bool has_covariance = false;
+  // sqrt of rotation_covariance_rad2's diagonal, degrees.
+  Eigen::Vector3d rotation_stddev_deg = Eigen::Vector3d::Zero();
+  // Unit vectors in the tool frame about which the rotation is not
+  // determined (one taught axis: the spin about it).
+  std::vector<Eigen::Vector3d> unobservable_axes_in_tool;
+  // Positioning noise the jog rows were weighed with, mm (0: no jog rows).
+  double jog_sigma_mm = 0.0;
+};
+
 struct SolveResult {
   SolveStatus status = SolveStatus::kNotSolved;
   std::string message = "Solve was not called";
@@ -161,11 +230,13 @@ struct SolveResult {
   double condition_number = 0.0;
   double max_orientation_spread_deg = 0.0;
 
-  // Per pose, in input order: the 3D tip miss |e_i| (mm) and outlier flag.
+  // Per pose, in input order: the 3D tip miss |e_i| (mm; a jog row's
+  // position miss |f_j|) and outlier flag.
   std::vector<double> residual_mm;
   std::vector<bool> is_outlier;
   std::vector<int> outliers;
-  // Over the inliers: sqrt(mean |e_i|^2), mean |e_i| and max |e_i|, mm.
+  // Over the inlier touches (jog rows left out): sqrt(mean |e_i|^2), mean
+  // |e_i| and max |e_i|, mm.
   double rms_residual_mm = 0.0;
   double mean_residual_mm = 0.0;
   double max_residual_mm = 0.0;
@@ -177,6 +248,9 @@ struct SolveResult {
   LossType loss = LossType::kNone;
   double loss_scale_mm = 0.0;
   int iterations = 0;
+
+  // Stage 2, when the problem has orientation rows or a CAD frame.
+  std::optional<ToolFrameResult> tool_frame;
 
   // Each group solved alone (only when there are several groups).
   std::vector<GroupResult> group_results;
@@ -191,6 +265,8 @@ const char* ToString(SolveStatus status);
 const char* ToString(LossType loss);
 const char* ToString(Method method);
 const char* ToString(Formulation formulation);
+// The role as the approach log writes it ("tool", "axis-x", "xy+y", ...).
+std::string RoleName(const FlangePose& pose);
 
 }  // namespace tcpcal
 

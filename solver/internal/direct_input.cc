@@ -79,6 +79,38 @@ bool EstimatePriorSigma(const Model& model, const ReducedSystem& unweighted,
   return true;
 }
 
+bool TakeCadFramePrior(const Problem& problem, ModelData* data,
+                       std::string* error) {
+  if (!problem.cad_frame) return true;
+  const FramePrior& prior = problem.cad_frame.value();
+  FlangePose as_pose;  // The same check as a pose's rotation.
+  as_pose.world_from_flange_rotation = prior.tool_rotation;
+  std::string why;
+  if (!ValidatePose(as_pose, &why)) {
+    *error = "the CAD frame's rotation " + why;
+    return false;
+  }
+  if (!(prior.sigma_rad >= 0.0) || !std::isfinite(prior.sigma_rad)) {
+    *error = "the CAD frame's sigma must be a finite number >= 0";
+    return false;
+  }
+  data->prior_rotation = prior.tool_rotation;
+  if (prior.sigma_rad > 0.0) {
+    data->prior_rotation_information =
+        1.0 / (prior.sigma_rad * prior.sigma_rad);
+  }
+  return true;
+}
+
+void AddFramePriorBlock(const ModelData& data, double sigma_mm,
+                        double* tool_rotation, ceres::Problem* problem) {
+  const double weight = sigma_mm * std::sqrt(data.prior_rotation_information);
+  problem->AddResidualBlock(
+      RotationPriorResidual::Create(Eigen::Quaterniond(data.prior_rotation),
+                                    weight),
+      nullptr, tool_rotation);
+}
+
 void AddCadPriorBlock(const ModelData& data, double sigma_mm,
                       double* tcp_in_flange, ceres::Problem* problem) {
   const Eigen::Matrix3d scaled = sigma_mm * sigma_mm * data.prior_information;

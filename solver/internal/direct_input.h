@@ -26,8 +26,10 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/cost_function.h>
+#include <ceres/rotation.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <string>
 
 #include "solver/calibration.h"
@@ -101,6 +103,46 @@ struct TcpPriorResidual {
   const Eigen::Matrix3d sqrt_information;
   const Eigen::Vector3d prior_tcp;
 };
+
+// Ceres residual of the CAD frame prior, in the units of the touch
+// residuals: r = weight * 2 vec(q_cad^-1 q) (the rotation error's vector,
+// exact to first order: Log(R_cad^T R)), weight = sigma / sigma_rad;
+// parameter the rotation (quaternion w, x, y, z); 3 residuals.
+struct RotationPriorResidual {
+  RotationPriorResidual(const Eigen::Quaterniond& prior, double weight)
+      : prior_conjugate(prior.conjugate()), weight(weight) {}
+
+  template <typename T>
+  bool operator()(const T* q, T* residual) const {
+    const T c[4] = {T(prior_conjugate.w()), T(prior_conjugate.x()),
+                    T(prior_conjugate.y()), T(prior_conjugate.z())};
+    T e[4];
+    ceres::QuaternionProduct(c, q, e);
+    const T sign = e[0] < T(0.0) ? T(-1.0) : T(1.0);
+    for (int k = 0; k < 3; ++k) residual[k] = T(2.0 * weight) * sign * e[k + 1];
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Quaterniond& prior,
+                                     double weight) {
+    return new ceres::AutoDiffCostFunction<RotationPriorResidual, 3, 4>(
+        new RotationPriorResidual(prior, weight));
+  }
+
+  const Eigen::Quaterniond prior_conjugate;
+  const double weight;
+};
+
+// A CAD frame with sigma_rad > 0: takes it into *data as a prior on the
+// rotation. Returns false with *error when it is not a rotation or its sigma
+// is not finite.
+bool TakeCadFramePrior(const Problem& problem, ModelData* data,
+                       std::string* error);
+
+// Adds the frame prior's residual block, weighed with sigma, over the
+// rotation.
+void AddFramePriorBlock(const ModelData& data, double sigma_mm,
+                        double* tool_rotation, ceres::Problem* problem);
 
 // Method::kDirectCad: the CAD TCP as the result, or a refusal when it is
 // missing, not finite, or its covariance is invalid.

@@ -32,6 +32,10 @@ struct Estimate {
   Eigen::Vector3d tcp_in_flange = Eigen::Vector3d::Zero();
   // Per dense pin index (ModelData::pin_group gives the group id).
   std::vector<Eigen::Vector3d> pins_in_world;
+  // Stage 2: the tool rotation (flange -> tool) and the orientation rows'
+  // offsets (ModelRow::offset says where a row's start).
+  Eigen::Matrix3d tool_rotation = Eigen::Matrix3d::Identity();
+  std::vector<double> offsets;
 };
 
 struct FitState {
@@ -77,6 +81,19 @@ struct FitState {
   // spend as much on allocation as on arithmetic.
   std::vector<double> term_weights;
   ReducedSystem system;
+
+  // Stage 2 (the model has orientation rows; frame_start.h, frame_fit.h,
+  // frame_summary.h). touch: the closed-form stages' fit of the touch rows
+  // alone (TouchRowsModel), touch_rows its rows' indices here.
+  std::unique_ptr<FitState> touch;
+  std::vector<int> touch_rows;
+  // StartFrame: the one taught axis whose spin the convention fixes (-1:
+  // two or more axes taught), and whether the plane rows leave the sign of
+  // the other axes open (they name only that axis' side).
+  int single_axis = -1;
+  bool sign_open = false;
+  // FitFrame: the positioning noise of jog rows, mm.
+  double jog_sigma = 0.0;
 };
 
 // Stage 1: validates the poses, builds the model and measures the

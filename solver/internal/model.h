@@ -11,6 +11,18 @@
 //
 // and a CAD TCP with a covariance adds a prior on t (direct_input.h).
 //
+// Orientation rows (stage 2) add the tool rotation R (flange -> tool, on
+// SO(3), perturbed on the right: R Exp(d), d about the tool's own axes) and
+// each row's own offsets to the unknowns:
+//
+//     axis row (axis_row.h):    e_i = R_i (t + s_i R k) + p_i - q_g
+//     plane row (plane_row.h):  e_i = R_i (t + R (u_i a + v_i b)) + p_i - q_g
+//     jog row (jog_row.h):      f_j = p_j - p_o - L_j R_o R k
+//
+// The closed form (linear_model.h) is the TCP's from the touch rows alone;
+// the orientation rows join in the frame stages (frame_start.h, frame_fit.h,
+// frame_summary.h), where one Ceres problem holds every row.
+//
 // A formulation of the model (Model below: pivot_model.h, pairwise_model.h)
 // says which residual terms the robust loss acts on (one per row, or one per
 // pair of rows), how they reduce to a 3x3 system in t for fixed weights
@@ -38,14 +50,33 @@ namespace tcpcal::internal {
 enum class RowKind {
   kTool,       // e = R t + p - q_g       (t and the group's pin unknown)
   kReference,  // e = R t_ref + p - q_g   (t_ref known)
-  kKnownPin    // e = R t + p - q_known   (the pin measured)
+  kKnownPin,   // e = R t + p - q_known   (the pin measured)
+  kAxis,       // e = R_i (t + s R k) + p - q_g          (axis_row.h)
+  kPlane,      // e = R_i (t + R (u a + v b)) + p - q_g  (plane_row.h)
+  kJog         // f = p - p_o - L R_o R k                (jog_row.h)
 };
+
+// Whether a row kind teaches the orientation (and so needs the rotation).
+inline bool IsOrientationRow(RowKind kind) {
+  return kind == RowKind::kAxis || kind == RowKind::kPlane ||
+         kind == RowKind::kJog;
+}
 
 struct ModelRow {
   Eigen::Matrix3d rotation;  // world_from_flange
   Eigen::Vector3d position;  // flange_in_world, mm
   RowKind kind = RowKind::kTool;
   int pin = -1;  // dense pin index, -1 for kKnownPin
+  // kAxis, kJog: the tool axis k (0 x, 1 y, 2 z) and its side (+1, -1).
+  // kPlane: the named side's axis and sign (offset u > 0 along it) and the
+  // plane's other axis (offset v, either sign).
+  int tool_axis = 2;
+  int axis_sign = 1;
+  int other_axis = -1;
+  // kJog: the row index of its group's origin pose.
+  int origin_row = -1;
+  // Index of the row's first offset in Estimate::offsets (-1: none).
+  int offset = -1;
 };
 
 // The poses and knowns of one problem in the model's terms.
@@ -60,6 +91,15 @@ struct ModelData {
   Eigen::Matrix3d prior_information = Eigen::Matrix3d::Zero();
   Eigen::Vector3d prior_tcp = Eigen::Vector3d::Zero();
 
+  // Stage 2: whether any row is an orientation row, the number of row
+  // offsets, and a prior on the rotation (information rad^-2 per axis about
+  // the tool's axes, 0 when none).
+  bool has_frame = false;
+  int offset_count = 0;
+  Eigen::Matrix3d prior_rotation = Eigen::Matrix3d::Identity();
+  double prior_rotation_information = 0.0;
+  bool free_spin = false;
+
   bool has_prior() const { return !prior_information.isZero(0.0); }
   // Number of unknowns the touch residuals determine (t and the pins).
   int unknowns() const { return 3 + 3 * pin_count; }
@@ -69,6 +109,13 @@ struct ModelData {
 struct ParameterBlocks {
   double* tcp_in_flange = nullptr;                              // 3 numbers
   std::vector<std::array<double, 3>>* pins_in_world = nullptr;  // per pin
+  // Stage 2: the tool rotation as a unit quaternion (w, x, y, z) on the
+  // right-perturbation manifold (rotation_manifold.h), the rows' offsets,
+  // and the scale jog residuals are multiplied by (sigma_touch / sigma_jog,
+  // so that the loss sees them in touch units).
+  double* tool_rotation = nullptr;
+  double* offsets = nullptr;
+  double jog_weight = 1.0;
 };
 
 // A formulation of the model: its residual terms and what the stages need
@@ -153,6 +200,13 @@ class Model {
 std::unique_ptr<Model> MakeModel(const Problem& problem,
                                  const SolveOptions& options,
                                  std::string* error);
+
+// The touch rows of a frame model (tool, origin and reference rows) as a
+// pivot model of their own, with the same pins and prior: the closed-form
+// stages start the frame from it. *rows gets each of its rows' index in the
+// full model.
+std::unique_ptr<Model> TouchRowsModel(const ModelData& full,
+                                      std::vector<int>* rows);
 
 // Row i's tip miss e_i (mm, world frame) at (tcp, pins).
 Eigen::Vector3d RowResidual(const ModelData& data, int row,

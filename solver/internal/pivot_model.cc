@@ -2,8 +2,11 @@
 
 #include <ceres/problem.h>
 
+#include "solver/internal/axis_row.h"
 #include "solver/internal/base_tool.h"
 #include "solver/internal/direct_input.h"
+#include "solver/internal/jog_row.h"
+#include "solver/internal/plane_row.h"
 
 namespace tcpcal::internal {
 namespace {
@@ -50,6 +53,10 @@ void PivotModel::BuildReducedSystem(const std::vector<double>& weights,
       case RowKind::kKnownPin:
         AddKnownPinRow(row, w, d.known_pin_in_world, &tcp_weight, &system);
         break;
+      case RowKind::kAxis:
+      case RowKind::kPlane:
+      case RowKind::kJog:
+        break;  // Not in the closed form (TouchRowsModel).
     }
   }
   // Eliminate the pins: the Schur complement.
@@ -71,7 +78,8 @@ double PivotModel::InformationScale(const std::vector<double>& weights) const {
   const std::vector<ModelRow>& rows = data().rows;
   double total = 0.0;
   for (size_t i = 0; i < rows.size(); ++i) {
-    if (rows[i].kind != RowKind::kReference) {
+    if (rows[i].kind != RowKind::kReference &&
+        !IsOrientationRow(rows[i].kind)) {
       total += weights.empty() ? 1.0 : weights[i];
     }
   }
@@ -126,6 +134,30 @@ void PivotModel::AddResidualBlocks(const std::vector<bool>& excluded_rows,
                                      d.known_pin_in_world),
             loss, t);
         break;
+      case RowKind::kAxis:
+        problem->AddResidualBlock(
+            AxisResidual::Create(row.rotation, row.position,
+                                 SignedAxis(row.tool_axis, row.axis_sign)),
+            loss, t, q[row.pin].data(), parameters.tool_rotation,
+            parameters.offsets + row.offset);
+        break;
+      case RowKind::kPlane:
+        problem->AddResidualBlock(
+            PlaneResidual::Create(row.rotation, row.position,
+                                  SignedAxis(row.tool_axis, row.axis_sign),
+                                  SignedAxis(row.other_axis, 1)),
+            loss, t, q[row.pin].data(), parameters.tool_rotation,
+            parameters.offsets + row.offset);
+        break;
+      case RowKind::kJog: {
+        const ModelRow& origin = d.rows[row.origin_row];
+        problem->AddResidualBlock(
+            JogResidual::Create(origin.rotation, origin.position, row.position,
+                                SignedAxis(row.tool_axis, row.axis_sign),
+                                parameters.jog_weight),
+            loss, parameters.tool_rotation, parameters.offsets + row.offset);
+        break;
+      }
     }
   }
 }
@@ -161,6 +193,10 @@ Eigen::Matrix3d PivotModel::TcpCovariance(const ReducedSystem& system,
       case RowKind::kKnownPin:
         k = KnownPinRowSensitivity(row);
         break;
+      case RowKind::kAxis:
+      case RowKind::kPlane:
+      case RowKind::kJog:
+        break;  // Not in the closed form (TouchRowsModel).
     }
     b.noalias() += w * w * k.transpose() * k;
   }
