@@ -9,4 +9,5 @@ target_include_directories(tcpcal_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_engine
   PUBLIC tcpcal::proto tcpcal::solver Threads::Threads absl::span
          absl::status absl::strings
+  PRIVATE tcpcal::controllers
 )

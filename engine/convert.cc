@@ -2,9 +2,11 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "controllers/conventions.h"
 #include "solver/rotation.h"
 
 namespace tcpcal {
@@ -42,6 +44,109 @@ void SetMatrix(const Eigen::Matrix3d& m,
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) out->Add(m(r, c));
   }
+}
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+// A pose's orientation role into the solver's: the tool axis and sign, the
+// plane's normal.
+absl::Status ToOrientationRole(const v1::Pose& in, int index, FlangePose* out) {
+  const std::string field = PoseField(index);
+  if (in.tool_axis() == v1::TOOL_AXIS_UNSPECIFIED ||
+      !v1::ToolAxis_IsValid(in.tool_axis())) {
+    return FieldError(field + ".tool_axis",
+                      "an axis, plane or jog pose needs its tool axis "
+                      "(TOOL_AXIS_POS_X ... TOOL_AXIS_NEG_Z)",
+                      in.source());
+  }
+  const int axis_code = static_cast<int>(in.tool_axis()) - 1;
+  out->tool_axis = axis_code / 2;
+  out->axis_sign = axis_code % 2 == 0 ? 1 : -1;
+  if (in.role() != v1::POSE_ROLE_PLANE) return absl::OkStatus();
+  int normal = -1;
+  switch (in.tool_plane()) {
+    case v1::TOOL_PLANE_XY:
+      normal = 2;
+      break;
+    case v1::TOOL_PLANE_XZ:
+      normal = 1;
+      break;
+    case v1::TOOL_PLANE_YZ:
+      normal = 0;
+      break;
+    default:
+      return FieldError(field + ".tool_plane",
+                        "a plane pose needs its plane (TOOL_PLANE_XY, _XZ "
+                        "or _YZ)",
+                        in.source());
+  }
+  if (normal == out->tool_axis) {
+    return FieldError(field + ".tool_axis",
+                      "the named side must be an axis of the plane",
+                      in.source());
+  }
+  out->plane_normal_axis = normal;
+  return absl::OkStatus();
+}
+
+// " (source)" of the pose a solver message starts with ("pose 5 ...",
+// "poses 3 and 4 ..."), so that a refusal names the log's line.
+std::string PoseSourceOf(const v1::Problem& proto, const std::string& m) {
+  int a = -1, b = -1;
+  if (std::sscanf(m.c_str(), "poses %d and %d", &a, &b) == 2 ||
+      std::sscanf(m.c_str(), "pose %d", &a) == 1) {
+    std::string out;
+    for (int i : {a, b}) {
+      if (i >= 0 && i < proto.poses_size() &&
+          !proto.poses(i).source().empty()) {
+        absl::StrAppend(&out, out.empty() ? "" : ", ", proto.poses(i).source());
+      }
+    }
+    if (!out.empty()) return absl::StrCat(" (", out, ")");
+  }
+  return "";
+}
+
+v1::Status FromStatus(SolveStatus status);
+
+void SetToolFrame(const ToolFrameResult& frame, v1::ToolFrame* out) {
+  out->set_status(FromStatus(frame.status));
+  out->set_message(frame.message);
+  if (frame.status != SolveStatus::kOk &&
+      frame.status != SolveStatus::kUnderdetermined) {
+    return;
+  }
+  const Eigen::Matrix3d& r = frame.tool_rotation;
+  const Eigen::Quaterniond q = controllers::CanonicalQuaternion(r);
+  v1::Quaternion* rq = out->mutable_rotation();
+  rq->set_w(q.w());
+  rq->set_x(q.x());
+  rq->set_y(q.y());
+  rq->set_z(q.z());
+  const controllers::EulerZyxDeg e = controllers::EulerZyxDegFromRotation(r);
+  out->mutable_kuka_abc()->set_a(e.z);
+  out->mutable_kuka_abc()->set_b(e.y);
+  out->mutable_kuka_abc()->set_c(e.x);
+  out->mutable_fanuc_wpr()->set_w(e.x);
+  out->mutable_fanuc_wpr()->set_p(e.y);
+  out->mutable_fanuc_wpr()->set_r(e.z);
+  SetVector(controllers::RotationVectorFromRotation(r),
+            out->mutable_rotation_vector());
+  SetMatrix(r, out->mutable_matrix()->mutable_m());
+  if (frame.has_covariance) {
+    SetMatrix(frame.rotation_covariance_rad2,
+              out->mutable_rotation_covariance());
+    for (int k = 0; k < 3; ++k) {
+      out->add_rotation_stddev_deg(frame.rotation_stddev_deg[k]);
+    }
+    for (int i = 0; i < 6; ++i) {
+      for (int j = 0; j < 6; ++j) out->add_covariance(frame.covariance(i, j));
+    }
+  }
+  for (const Eigen::Vector3d& u : frame.unobservable_axes_in_tool) {
+    SetVector(u, out->add_unobservable_rotation_axes());
+  }
+  out->set_jog_sigma_mm(frame.jog_sigma_mm);
 }
 
 absl::Status ToRotation(const v1::Pose& pose, int index,
@@ -372,6 +477,19 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
       case v1::POSE_ROLE_REFERENCE:
         out.role = PoseRole::kReference;
         break;
+      case v1::POSE_ROLE_ORIGIN:
+        out.role = PoseRole::kOrigin;
+        break;
+      case v1::POSE_ROLE_AXIS:
+      case v1::POSE_ROLE_PLANE:
+      case v1::POSE_ROLE_JOG: {
+        out.role = in.role() == v1::POSE_ROLE_AXIS    ? PoseRole::kAxis
+                   : in.role() == v1::POSE_ROLE_PLANE ? PoseRole::kPlane
+                                                      : PoseRole::kJog;
+        absl::Status status = ToOrientationRole(in, i, &out);
+        if (!status.ok()) return status;
+        break;
+      }
       default:
         return FieldError(PoseField(i) + ".role", "unknown role", in.source());
     }
@@ -406,6 +524,22 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
         cad.sigma_mm() * cad.sigma_mm() * Eigen::Matrix3d::Identity();
     problem->cad_tcp = prior;
   }
+  if (proto.has_cad_frame()) {
+    const v1::KnownFrame& cad = proto.cad_frame();
+    const v1::Quaternion& q = cad.rotation();
+    FramePrior frame;
+    std::string error;
+    if (!RotationFromQuaternion(q.w(), q.x(), q.y(), q.z(),
+                                &frame.tool_rotation, &error)) {
+      return FieldError("cad_frame.rotation", error);
+    }
+    if (!std::isfinite(cad.sigma_deg()) || cad.sigma_deg() < 0.0) {
+      return FieldError("cad_frame.sigma_deg", "must be a finite number >= 0");
+    }
+    frame.sigma_rad = cad.sigma_deg() * kDegToRad;
+    problem->cad_frame = frame;
+  }
+  problem->free_spin = proto.free_spin();
   if (problem->method == Method::kDirectCad && !proto.has_cad_tcp()) {
     return FieldError("cad_tcp", "the CAD method needs the CAD TCP");
   }
@@ -422,6 +556,7 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
   if (in.outlier_threshold_sigma() != 0.0) {
     options->outlier_threshold_sigma = in.outlier_threshold_sigma();
   }
+  if (in.jog_sigma_mm() != 0.0) options->jog_sigma_mm = in.jog_sigma_mm();
   std::string error;
   if (!options->IsValid(&error)) return FieldError("options", error);
   return absl::OkStatus();
@@ -433,7 +568,9 @@ v1::Result ToProto(const v1::Problem& proto, const SolveResult& solved) {
   result.set_tool(proto.tool());
   result.set_source(proto.source());
   result.set_status(FromStatus(solved.status));
-  result.set_message(solved.message);
+  result.set_message(solved.status == SolveStatus::kInvalidInput
+                         ? solved.message + PoseSourceOf(proto, solved.message)
+                         : solved.message);
   for (const std::string& warning : solved.warnings) {
     result.add_warnings(warning);
   }
@@ -496,6 +633,9 @@ v1::Result ToProto(const v1::Problem& proto, const SolveResult& solved) {
   }
   result.set_group_spread_mm(solved.group_spread_mm);
   result.set_iterations(solved.iterations);
+  if (solved.tool_frame) {
+    SetToolFrame(*solved.tool_frame, result.mutable_tool_frame());
+  }
   return result;
 }
 
