@@ -10,8 +10,12 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -20,7 +24,11 @@
 
 #include "absl/status/status.h"
 #include "io/text_scan.h"
+#include "solver/calibration.h"
 #include "solver/rotation.h"
+
+static_assert(tcpcal::kJogOrientationToleranceDeg == 0.1,
+              "the jog message below says 0.1 deg");
 
 namespace tcpcal {
 namespace {
@@ -133,37 +141,55 @@ bool IsJointColumn(std::string_view name) {
 struct RoleSpec {
   std::string_view name;  // As in the role column (ASCII case-insensitive).
   v1::PoseRole role;
+  // Orientation roles (datasets/FORMAT.md, "Tool orientation"): the tool's
+  // half-axis (axis and jog rows; a plane row's named side) and the plane.
+  v1::ToolAxis tool_axis = v1::TOOL_AXIS_UNSPECIFIED;
+  v1::ToolPlane tool_plane = v1::TOOL_PLANE_UNSPECIFIED;
 };
 
 // The values of the role column; an empty field is the first.
-constexpr std::array<RoleSpec, 2> kRoles = {{
+constexpr std::array<RoleSpec, 27> kRoles = {{
     {"tool", v1::POSE_ROLE_TOOL},
     {"reference", v1::POSE_ROLE_REFERENCE},
+    {"origin", v1::POSE_ROLE_ORIGIN},
+    {"axis+x", v1::POSE_ROLE_AXIS, v1::TOOL_AXIS_POS_X},
+    {"axis-x", v1::POSE_ROLE_AXIS, v1::TOOL_AXIS_NEG_X},
+    {"axis+y", v1::POSE_ROLE_AXIS, v1::TOOL_AXIS_POS_Y},
+    {"axis-y", v1::POSE_ROLE_AXIS, v1::TOOL_AXIS_NEG_Y},
+    {"axis+z", v1::POSE_ROLE_AXIS, v1::TOOL_AXIS_POS_Z},
+    {"axis-z", v1::POSE_ROLE_AXIS, v1::TOOL_AXIS_NEG_Z},
+    {"xy+x", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_POS_X, v1::TOOL_PLANE_XY},
+    {"xy-x", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_NEG_X, v1::TOOL_PLANE_XY},
+    {"xy+y", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_POS_Y, v1::TOOL_PLANE_XY},
+    {"xy-y", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_NEG_Y, v1::TOOL_PLANE_XY},
+    {"xz+x", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_POS_X, v1::TOOL_PLANE_XZ},
+    {"xz-x", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_NEG_X, v1::TOOL_PLANE_XZ},
+    {"xz+z", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_POS_Z, v1::TOOL_PLANE_XZ},
+    {"xz-z", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_NEG_Z, v1::TOOL_PLANE_XZ},
+    {"yz+y", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_POS_Y, v1::TOOL_PLANE_YZ},
+    {"yz-y", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_NEG_Y, v1::TOOL_PLANE_YZ},
+    {"yz+z", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_POS_Z, v1::TOOL_PLANE_YZ},
+    {"yz-z", v1::POSE_ROLE_PLANE, v1::TOOL_AXIS_NEG_Z, v1::TOOL_PLANE_YZ},
+    {"jog+x", v1::POSE_ROLE_JOG, v1::TOOL_AXIS_POS_X},
+    {"jog-x", v1::POSE_ROLE_JOG, v1::TOOL_AXIS_NEG_X},
+    {"jog+y", v1::POSE_ROLE_JOG, v1::TOOL_AXIS_POS_Y},
+    {"jog-y", v1::POSE_ROLE_JOG, v1::TOOL_AXIS_NEG_Y},
+    {"jog+z", v1::POSE_ROLE_JOG, v1::TOOL_AXIS_POS_Z},
+    {"jog-z", v1::POSE_ROLE_JOG, v1::TOOL_AXIS_NEG_Z},
 }};
 
-// "tool or reference": the role names for a message.
-std::string RoleNames() {
-  std::string names;
-  for (size_t k = 0; k < kRoles.size(); ++k) {
-    if (k > 0) names.append(k + 1 == kRoles.size() ? " or " : ", ");
-    names.append(kRoles[k].name);
-  }
-  return names;
-}
+// The role names for a message.
+constexpr std::string_view kRoleNames =
+    "tool, reference, origin, axis+x ... axis-z, a tool plane and side such "
+    "as xy+y or xz-z, or jog+x ... jog-z";
 
-// The role a field names; false for none.
-bool FindRole(std::string_view field, v1::PoseRole* role) {
-  if (field.empty()) {
-    *role = kRoles[0].role;
-    return true;
-  }
+// The role a field names; null for none.
+const RoleSpec* FindRole(std::string_view field) {
+  if (field.empty()) return &kRoles[0];
   for (const RoleSpec& spec : kRoles) {
-    if (EqualsIgnoreCase(field, spec.name)) {
-      *role = spec.role;
-      return true;
-    }
+    if (EqualsIgnoreCase(field, spec.name)) return &spec;
   }
-  return false;
+  return nullptr;
 }
 
 // ------------------------------------------------------------ orientations
@@ -512,6 +538,9 @@ class RowParser {
   }
 
   void Finish() {
+    for (size_t p = 0; p < log_->problems.size(); ++p) {
+      CheckOriginsAndJogs(static_cast<int>(p));
+    }
     for (size_t p = 0; p < error_counts_.size(); ++p) {
       const int more = error_counts_[p] - kMaxErrorsPerProblem;
       if (more > 0) {
@@ -529,6 +558,65 @@ class RowParser {
     const int f = header_.field_of_column[column];
     return f >= 0 && f < static_cast<int>(fields_.size()) ? fields_[f]
                                                           : std::string_view();
+  }
+
+  // The line a pose came from (its source's "FILE:LINE").
+  static int LineOf(const v1::Pose& pose) {
+    const std::string& source = pose.source();
+    const size_t colon = source.rfind(':');
+    return colon == std::string::npos ? 0
+                                      : std::atoi(source.c_str() + colon + 1);
+  }
+
+  // FANUC six-point's structure: one origin per group at most, and each
+  // jog starts from its group's origin with the origin's orientation. An
+  // error names the row at fault, not the good ones.
+  void CheckOriginsAndJogs(int p) {
+    const LogProblem& problem = log_->problems[p];
+    const auto& poses = problem.problem.poses();
+    std::map<int, int> origin_of_group;
+    std::set<int> several_origins;  // Their jogs' origin is not known.
+    for (int i = 0; i < poses.size(); ++i) {
+      if (poses[i].role() != v1::POSE_ROLE_ORIGIN) continue;
+      auto [it, inserted] = origin_of_group.emplace(poses[i].group(), i);
+      if (!inserted) {
+        several_origins.insert(poses[i].group());
+        AddError(p, LineOf(poses[i]),
+                 Cat("a second origin pose in group ", poses[i].group(),
+                     " (the first is line ", LineOf(poses[it->second]),
+                     "): a group has one origin at most; give the other "
+                     "group its own group number"));
+      }
+    }
+    const bool rotations = problem.world_from_flange_rotations.size() ==
+                           static_cast<size_t>(poses.size());
+    for (int i = 0; i < poses.size(); ++i) {
+      const v1::Pose& jog = poses[i];
+      if (jog.role() != v1::POSE_ROLE_JOG) continue;
+      auto it = origin_of_group.find(jog.group());
+      if (it == origin_of_group.end()) {
+        AddError(p, LineOf(jog),
+                 Cat("a jog row needs its group's origin pose (role origin) "
+                     "to start from; group ",
+                     jog.group(), " has none"));
+        continue;
+      }
+      // Joint logs: the solver checks it.
+      if (!rotations || several_origins.count(jog.group()) > 0) continue;
+      const double off_deg =
+          AngleBetweenDeg(problem.world_from_flange_rotations[it->second],
+                          problem.world_from_flange_rotations[i]);
+      if (off_deg > kJogOrientationToleranceDeg) {
+        char degrees[32];
+        std::snprintf(degrees, sizeof(degrees), "%.3f", off_deg);
+        AddError(p, LineOf(jog),
+                 Cat("the jog's orientation differs from its group's origin "
+                     "pose by ",
+                     degrees,
+                     " deg: a jog keeps the origin's orientation (at most "
+                     "0.1 deg off)"));
+      }
+    }
   }
 
   int ProblemOf(std::string_view robot, std::string_view tool) {
@@ -569,7 +657,7 @@ class RowParser {
     }
     std::array<double, kColumnCount> value{};
     int group = 0;
-    v1::PoseRole role = v1::POSE_ROLE_TOOL;
+    const RoleSpec* role = &kRoles[0];
     for (const Header::Read& read : header_.reads) {
       const std::string_view field = fields_[read.field];
       switch (kColumns[read.column].kind) {
@@ -588,9 +676,10 @@ class RowParser {
           break;
         }
         case ColumnKind::kRole:
-          if (!FindRole(field, &role)) {
+          role = FindRole(field);
+          if (role == nullptr) {
             *error =
-                Cat("column role: '", field, "' \u2014 expected ", RoleNames());
+                Cat("column role: '", field, "' \u2014 expected ", kRoleNames);
             return false;
           }
           break;
@@ -633,7 +722,7 @@ class RowParser {
   // The rest of a row of a joint log: j1..jN into the pose's joints, in
   // radians.
   bool ParseJoints(int line_number, int problem_index, int group,
-                   v1::PoseRole role, std::string* error) {
+                   const RoleSpec* role, std::string* error) {
     const size_t n = header_.joint_fields.size();
     joints_.resize(n);
     for (size_t k = 0; k < n; ++k) {
@@ -653,10 +742,12 @@ class RowParser {
   }
 
   // Group, role, id and source ("FILE:LINE") of a pose.
-  void FinishPose(int line_number, int group, v1::PoseRole role,
+  void FinishPose(int line_number, int group, const RoleSpec* role,
                   v1::Pose* pose) {
     pose->set_group(group);
-    pose->set_role(role);
+    pose->set_role(role->role);
+    pose->set_tool_axis(role->tool_axis);
+    pose->set_tool_plane(role->tool_plane);
     const std::string_view id = Field(kId);
     if (!id.empty()) pose->set_id(std::string(id));
     char number[16];
