@@ -1,5 +1,6 @@
 #include "cli/cli.h"
 
+#include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -19,6 +20,7 @@
 #include "engine/convert.h"
 #include "io/approach_log.h"
 #include "io/robot_model_file.h"
+#include "solver/rotation.h"
 
 namespace tcpcal {
 namespace {
@@ -57,6 +59,12 @@ method (default: multi-approach, several approaches of one pin per group):
   --cad-tcp X,Y,Z[,SIGMA]        a CAD TCP (mm). Without SIGMA it is taken as
                                  given and the poses are not used; with SIGMA
                                  (mm per axis) it is a prior for the solve
+  --cad-frame X,Y,Z,A,B,C[,SIGMA_MM,SIGMA_DEG]
+                                 a CAD tool frame: the TCP (mm) and the
+                                 rotation flange -> tool as KUKA A,B,C
+                                 (degrees); the orientation counterpart of
+                                 --cad-tcp (without the sigmas taken as
+                                 given, with them a prior for the solve)
   --robot NAME --tool NAME       name the problem when there is no FILE
                                  (--cad-tcp alone) or the log has no columns
 joint-angle logs (columns j1..jN instead of a flange pose; degrees, or
@@ -82,7 +90,15 @@ estimation:
                        with sigma estimated, the threshold of the same
                        false-alarm rate: 5.69 sigma-hat for 6 poses on a pin)
   --formulation NAME   pivot (default: TCP and one pin per group) | pairwise
-                       (the paper's (A_j - A_i) r = 0 over pose pairs)
+                       (the paper's (A_j - A_i) r = 0 over pose pairs; it
+                       takes no orientation rows)
+tool frame (logs with orientation rows, FORMAT.md "Tool orientation"):
+  --jog-sigma MM       positioning noise of jog rows per axis, the robot's
+                       repeatability (default 0.03)
+  --free-spin          the tool is 5D on purpose (a torch, a nozzle): with
+                       one taught axis the spin about it is the convention's
+                       (the rotation closest to the flange's) and the frame
+                       is OK rather than UNDERDETERMINED
 server (default: solve here, in this process):
   --server HOST:PORT   solve on tcpcal-server instead (same results, same
                        output); $TCPCAL_SERVER is not read: say it here.
@@ -120,6 +136,9 @@ struct SolveFlags {
   std::optional<std::vector<double>> reference_tcp;
   std::optional<std::vector<double>> pin;
   std::optional<std::vector<double>> cad_tcp;
+  // X,Y,Z,A,B,C[,SIGMA_MM,SIGMA_DEG].
+  std::optional<std::vector<double>> cad_frame;
+  bool free_spin = false;
   std::string robot;
   std::string tool;
   // Joint-angle logs: the model file and the URDF link names.
@@ -166,12 +185,34 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
   double loss_scale_mm = options.loss_scale_mm();
   double sigma_mm = options.sigma_mm();
   double outlier_threshold_sigma = options.outlier_threshold_sigma();
+  double jog_sigma_mm = options.jog_sigma_mm();
   v1::Formulation formulation = options.formulation();
   // The flags' help is kSolveUsage.
   FlagSet set;
   set.Add("reference-tcp", PointSetter(true, &flags->reference_tcp), "");
   set.Add("pin", PointSetter(false, &flags->pin), "");
   set.Add("cad-tcp", PointSetter(true, &flags->cad_tcp), "");
+  set.Add(
+      "cad-frame",
+      [flags](const std::string& text, std::string* why) {
+        const NumberList list(Range(), 6, 8,
+                              "X,Y,Z,A,B,C or X,Y,Z,A,B,C,SIGMA_MM,SIGMA_DEG");
+        std::vector<double> numbers;
+        if (!ParseNumberList(text, list, &numbers, why)) return false;
+        if (numbers.size() == 7) {
+          *why = "give both SIGMA_MM and SIGMA_DEG, or neither";
+          return false;
+        }
+        if (numbers.size() == 8 && (numbers[6] < 0.0 || numbers[7] < 0.0)) {
+          *why = "SIGMA_MM and SIGMA_DEG must be >= 0";
+          return false;
+        }
+        flags->cad_frame = std::move(numbers);
+        return true;
+      },
+      "");
+  set.AddSwitch("free-spin", &flags->free_spin, "");
+  set.AddDouble("jog-sigma", &jog_sigma_mm, Range::Above(0), "");
   set.AddString("robot", &flags->robot, "");
   set.AddString("tool", &flags->tool, "");
   set.AddString("robot-model", &flags->robot_model, "");
@@ -223,8 +264,13 @@ bool ParseSolveFlags(const std::vector<std::string>& args, SolveFlags* flags,
   options.set_loss_scale_mm(loss_scale_mm);
   options.set_sigma_mm(sigma_mm);
   options.set_outlier_threshold_sigma(outlier_threshold_sigma);
+  options.set_jog_sigma_mm(jog_sigma_mm);
   options.set_formulation(formulation);
-  if (flags->files.empty() && !flags->cad_tcp) {
+  if (flags->cad_tcp && flags->cad_frame) {
+    *error = "--cad-tcp and --cad-frame both give the CAD TCP; give one";
+    return false;
+  }
+  if (flags->files.empty() && !flags->cad_tcp && !flags->cad_frame) {
     *error = "no FILE given";
     return false;
   }
@@ -332,6 +378,25 @@ void ApplyFlags(const SolveFlags& flags, v1::Problem* problem) {
     cad->set_sigma_mm(sigma);
     if (sigma == 0.0) problem->set_method(v1::METHOD_DIRECT_CAD);
   }
+  if (flags.cad_frame) {
+    const std::vector<double>& f = *flags.cad_frame;
+    const bool with_sigma = f.size() == 8;
+    v1::KnownTcp* cad = problem->mutable_cad_tcp();
+    *cad->mutable_tcp() = ToVector(f);
+    cad->set_sigma_mm(with_sigma ? f[6] : 0.0);
+    Eigen::Matrix3d r;
+    std::string unused;  // Finite angles always make a rotation.
+    RotationFromKukaAbc(f[3], f[4], f[5], &r, &unused);
+    const Eigen::Quaterniond q(r);
+    v1::KnownFrame* frame = problem->mutable_cad_frame();
+    frame->mutable_rotation()->set_w(q.w());
+    frame->mutable_rotation()->set_x(q.x());
+    frame->mutable_rotation()->set_y(q.y());
+    frame->mutable_rotation()->set_z(q.z());
+    frame->set_sigma_deg(with_sigma ? f[7] : 0.0);
+    if (!with_sigma) problem->set_method(v1::METHOD_DIRECT_CAD);
+  }
+  problem->set_free_spin(flags.free_spin);
 }
 
 // Progress on stderr for batches that take more than a second: one line
@@ -495,6 +560,10 @@ int RunSolve(const std::vector<std::string>& args, std::ostream& out,
   if (flags.cad_tcp && flags.cad_tcp->size() == 3 && !flags.files.empty()) {
     err << "tcpcal solve: note: --cad-tcp without SIGMA is taken as given; "
            "the poses of the logs are not used\n";
+  }
+  if (flags.cad_frame && flags.cad_frame->size() == 6 && !flags.files.empty()) {
+    err << "tcpcal solve: note: --cad-frame without the sigmas is taken as "
+           "given; the poses of the logs are not used\n";
   }
   // Problems in file order; those with bad rows are answered without a solve.
   std::vector<v1::Problem> problems;

@@ -3,6 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -67,6 +68,54 @@ std::string BatchToJson(const v1::BatchResponse& response, int threads) {
   return json;
 }
 
+namespace {
+
+// The tool frames of the results that have one, as a second table.
+void AppendFrameTable(const v1::BatchResponse& response, int rw, int tw,
+                      std::string* out) {
+  bool any = false;
+  for (const v1::Result& r : response.results()) any |= r.has_tool_frame();
+  if (!any) return;
+  absl::StrAppendFormat(out,
+                        "\n%-*s  %-*s  %-15s %10s %10s %10s  %7s %7s %7s\n", rw,
+                        "robot", tw, "tool", "frame", "A [deg]", "B [deg]",
+                        "C [deg]", "sd rx", "sd ry", "sd rz");
+  for (const v1::Result& r : response.results()) {
+    if (!r.has_tool_frame()) continue;
+    const v1::ToolFrame& f = r.tool_frame();
+    absl::StrAppendFormat(out, "%-*s  %-*s  %-15s ", rw, r.robot(), tw,
+                          r.tool(), StatusName(f.status()));
+    if (!f.has_rotation()) {
+      absl::StrAppendFormat(out, "%10s %10s %10s  %7s %7s %7s\n", "-", "-", "-",
+                            "-", "-", "-");
+      continue;
+    }
+    absl::StrAppendFormat(out, "%10.4f %10.4f %10.4f  ", f.kuka_abc().a(),
+                          f.kuka_abc().b(), f.kuka_abc().c());
+    if (f.rotation_stddev_deg_size() == 3) {
+      std::string sd[3];
+      for (int k = 0; k < 3; ++k) {
+        bool free = false;
+        for (const v1::Vector3& u : f.unobservable_rotation_axes()) {
+          const double c[3] = {u.x(), u.y(), u.z()};
+          free |= std::abs(c[k]) > 0.999;
+        }
+        sd[k] =
+            free ? "free" : absl::StrFormat("%.4f", f.rotation_stddev_deg(k));
+      }
+      absl::StrAppendFormat(out, "%7s %7s %7s\n", sd[0], sd[1], sd[2]);
+    } else {
+      absl::StrAppendFormat(out, "%7s %7s %7s\n", "-", "-", "-");
+    }
+  }
+  *out +=
+      "(frame: the rotation flange -> tool as KUKA A, B, C; sd rx/ry/rz: "
+      "standard deviation of the rotation about the tool's x, y, z axes, "
+      "degrees; free: not determined, fixed by the convention)\n";
+}
+
+}  // namespace
+
 std::string ToTable(const v1::BatchResponse& response) {
   std::string out;
   size_t robot_width = 5, tool_width = 4;
@@ -106,18 +155,35 @@ std::string ToTable(const v1::BatchResponse& response) {
       "(sd: standard deviation from the covariance; rms / max: RMS and "
       "maximum 3D tip miss over the inlier poses; outl: poses flagged as "
       "outliers)\n";
+  AppendFrameTable(response, rw, tw, &out);
   for (const v1::Result& r : response.results()) {
     const std::string who = r.robot().empty() && r.tool().empty()
                                 ? r.source()
                                 : absl::StrCat(r.robot(), "/", r.tool());
+    const bool say_frame =
+        r.has_tool_frame() &&
+        (r.tool_frame().status() != v1::STATUS_OK ||
+         r.tool_frame().unobservable_rotation_axes_size() > 0);
     const bool say_message = r.status() != v1::STATUS_OK ||
                              r.warnings_size() > 0 || r.outliers_size() > 0 ||
-                             r.group_estimates_size() > 0;
+                             r.group_estimates_size() > 0 || say_frame;
     if (!say_message) continue;
     absl::StrAppendFormat(&out, "\n%s: %s: %s\n", who, StatusName(r.status()),
                           r.message());
     for (const std::string& w : r.warnings()) {
       absl::StrAppendFormat(&out, "  warning: %s\n", w);
+    }
+    if (say_frame) {
+      absl::StrAppendFormat(&out, "  tool frame: %s: %s\n",
+                            StatusName(r.tool_frame().status()),
+                            r.tool_frame().message());
+      for (const v1::Vector3& u : r.tool_frame().unobservable_rotation_axes()) {
+        absl::StrAppendFormat(
+            &out,
+            "  rotation not determined about (%.4f, %.4f, %.4f) (tool "
+            "frame)\n",
+            u.x(), u.y(), u.z());
+      }
     }
     if (r.outliers_size() > 0) {
       std::string list;
