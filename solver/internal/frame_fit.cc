@@ -19,7 +19,7 @@ namespace tcpcal::internal {
 namespace {
 
 // Rounds of flagging outliers and re-solving without them.
-constexpr int kMaxFrameRounds = 4;
+constexpr int kMaxFrameRounds = 6;
 // The touch sigma never drops below this when it weighs jogs (exact data).
 constexpr double kMinSigmaMm = 1e-6;
 
@@ -136,10 +136,26 @@ void FlagFrameOutliers(const SolveOptions& options, FitState* fit) {
     fit->sigma_dof = 0;
     return;
   }
-  // Start from the rows the fit used, then judge every row twice more at
-  // the sigma of the inliers.
-  fit->outlier = fit->excluded;
-  for (int pass = 0; pass < 3; ++pass) {
+  // Start from the robust median sigma of every touching row (mis-touches
+  // do not move a median), then judge every row twice more at the sigma of
+  // the inliers.
+  std::fill(fit->outlier.begin(), fit->outlier.end(), false);
+  inliers();
+  int dof = 0;
+  lin.TouchSigma(inlier, fit->sigma_hat, fit->jog_sigma, &dof);
+  std::vector<double> touch_norms;
+  for (int i = 0; i < rows; ++i) {
+    if (IsTouchingRow(data.rows[i].kind)) touch_norms.push_back(fit->norms[i]);
+  }
+  const int absorbed = 3 * static_cast<int>(touch_norms.size()) - dof;
+  const double robust = RobustSigma(touch_norms, absorbed);
+  if (dof <= 0 || robust <= 0.0) {
+    fit->sigma =
+        lin.TouchSigma(inlier, fit->sigma_hat, fit->jog_sigma, &fit->sigma_dof);
+    return;
+  }
+  flag(robust, StudentizedThreshold(options.outlier_threshold_sigma, dof));
+  for (int pass = 0; pass < 2; ++pass) {
     inliers();
     const double sigma =
         lin.TouchSigma(inlier, fit->sigma_hat, fit->jog_sigma, &fit->sigma_dof);
@@ -152,8 +168,9 @@ void FlagFrameOutliers(const SolveOptions& options, FitState* fit) {
   inliers();
   fit->sigma =
       lin.TouchSigma(inlier, fit->sigma_hat, fit->jog_sigma, &fit->sigma_dof);
-  if (fit->sigma < 0.0)
+  if (fit->sigma < 0.0) {
     std::fill(fit->outlier.begin(), fit->outlier.end(), false);
+  }
 }
 
 bool FitFrame(const SolveOptions& options, FitState* fit, SolveResult* result) {

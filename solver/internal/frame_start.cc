@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <set>
 #include <vector>
 
@@ -17,7 +18,12 @@ struct Pair {
   Eigen::Vector3d in_tool;
   Eigen::Vector3d in_flange;  // unit
   double weight;
+  int row = -1;
 };
+
+// Two directions of one axis agree when they differ by less than this many
+// times their touch noise's angle (sigma / length each).
+constexpr double kAgreementSigmas = 6.0;
 
 // The rotation R maximising sum w (R k_i) . d_i.
 Eigen::Matrix3d Kabsch(const std::vector<Pair>& pairs) {
@@ -46,9 +52,53 @@ Eigen::Vector3d JogInFlange(const ModelData& data, const ModelRow& row) {
 }
 
 void AddPair(const Eigen::Vector3d& in_tool, const Eigen::Vector3d& v,
-             std::vector<Pair>* pairs) {
+             std::vector<Pair>* pairs, int row = -1) {
   const double length = v.norm();
-  if (length > 0.0) pairs->push_back({in_tool, v / length, length});
+  if (length > 0.0) pairs->push_back({in_tool, v / length, length, row});
+}
+
+// A robust start: the directions of each taught axis that agree with the
+// most others (a consensus over its rows, the touch noise sigma telling
+// what agrees). A mis-touched axis point tilts its direction by up to
+// |e| / s, which would tilt a plain mean by its share; its rows outside the
+// consensus are left out of the first fit (the outlier rounds judge them
+// again). With two rows or fewer of an axis nothing is left out.
+std::vector<Pair> Consensus(const std::vector<Pair>& pairs, double sigma,
+                            std::vector<bool>* excluded) {
+  std::vector<Pair> kept;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<const Pair*> of_axis;
+    for (const Pair& p : pairs) {
+      if (p.in_tool[axis] != 0.0) of_axis.push_back(&p);
+    }
+    if (of_axis.size() <= 2) {
+      for (const Pair* p : of_axis) kept.push_back(*p);
+      continue;
+    }
+    auto agree = [sigma](const Pair& a, const Pair& b) {
+      const Eigen::Vector3d da = a.in_tool.sum() * a.in_flange;
+      const Eigen::Vector3d db = b.in_tool.sum() * b.in_flange;
+      return (da - db).norm() <=
+             kAgreementSigmas * sigma * (1.0 / a.weight + 1.0 / b.weight);
+    };
+    size_t best = 0, best_count = 0;
+    for (size_t i = 0; i < of_axis.size(); ++i) {
+      size_t count = 0;
+      for (const Pair* q : of_axis) count += agree(*of_axis[i], *q);
+      if (count > best_count) {
+        best = i;
+        best_count = count;
+      }
+    }
+    for (const Pair* q : of_axis) {
+      if (best_count >= 2 && !agree(*of_axis[best], *q)) {
+        if (q->row >= 0) (*excluded)[q->row] = true;
+        continue;
+      }
+      kept.push_back(*q);
+    }
+  }
+  return kept;
 }
 
 }  // namespace
@@ -77,7 +127,7 @@ void OffsetsAt(const ModelData& data, Estimate* e) {
   }
 }
 
-bool StartFrame(const SolveOptions& /*options*/, FitState* fit,
+bool StartFrame(const SolveOptions& options, FitState* fit,
                 SolveResult* result) {
   const ModelData& data = fit->model->data();
   const FitState& touch = *fit->touch;
@@ -97,13 +147,16 @@ bool StartFrame(const SolveOptions& /*options*/, FitState* fit,
     const ModelRow& row = data.rows[i];
     const Eigen::Vector3d k = SignedAxis(row.tool_axis, row.axis_sign);
     if (row.kind == RowKind::kAxis) {
-      AddPair(k, PointInFlange(row, e), &pairs);
+      AddPair(k, PointInFlange(row, e), &pairs, i);
       axes.insert(row.tool_axis);
     } else if (row.kind == RowKind::kJog) {
-      AddPair(k, JogInFlange(data, row), &pairs);
+      AddPair(k, JogInFlange(data, row), &pairs, i);
       axes.insert(row.tool_axis);
     }
   }
+  const double sigma =
+      std::max({touch.sigma_hat, options.sigma_mm, options.jog_sigma_mm, 1e-3});
+  pairs = Consensus(pairs, sigma, &fit->excluded);
   if (axes.size() >= 2) {
     e.tool_rotation = Kabsch(pairs);
   } else if (axes.size() == 1) {

@@ -228,6 +228,15 @@ bool SummariseFrame(const SolveOptions& options, FitState* fit,
       MarginalInformation(h, layout.rotation()),
       options.max_rotation_stddev_deg / kRadToDeg, sigma_known,
       fit->sign_open ? -1 : fit->single_axis, &frame, &spin_only);
+  bool determined_now = determined;
+  if (fit->sign_open) {
+    // Locally determined, but a half turn about the taught axis fits too.
+    if (frame.unobservable_axes_in_tool.empty()) {
+      frame.unobservable_axes_in_tool.push_back(
+          SignedAxis(fit->single_axis, 1));
+    }
+    determined_now = false;
+  }
   if (spin_only) {
     SpinByConvention(data, fit->single_axis, &e);
     lin.emplace(data, e);
@@ -247,9 +256,10 @@ bool SummariseFrame(const SolveOptions& options, FitState* fit,
            result);
     return false;
   }
-  frame.status = determined || (spin_only && data.free_spin && !fit->sign_open)
-                     ? SolveStatus::kOk
-                     : SolveStatus::kUnderdetermined;
+  frame.status =
+      determined_now || (spin_only && data.free_spin && !fit->sign_open)
+          ? SolveStatus::kOk
+          : SolveStatus::kUnderdetermined;
   frame.message = FrameMessage(frame, *fit, spin_only);
   frame.tool_rotation = e.tool_rotation;
   for (const ModelRow& row : data.rows) {
