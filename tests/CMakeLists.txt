@@ -42,7 +42,8 @@ tcpcal_add_test(statistics_test SOURCES statistics_test.cc LIBS tcpcal::solver)
 foreach(unit
     cost_functions linear_model
     pivot_model pairwise_model base_tool direct_input repetitions
-    robust_fit observability covariance solve)
+    robust_fit observability covariance solve
+    frame_rows frame_solve frame_monte_carlo)
   tcpcal_add_test(${unit}_test SOURCES ${unit}_test.cc
     LIBS tcpcal::solver tcpcal::testing Ceres::ceres)
 endforeach()

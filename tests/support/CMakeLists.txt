@@ -8,6 +8,7 @@ add_library(tcpcal_testing
   postgres_cluster.cc
   server_process.cc
   synthetic.cc
+  synthetic_frame.cc
   temp_dir.cc
 )
 add_library(tcpcal::testing ALIAS tcpcal_testing)
