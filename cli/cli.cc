@@ -476,6 +476,11 @@ void ReportSaves(const v1::BatchResponse& response,
         err << absl::StrFormat(", drift %.3f mm (%.1f sigma) from revision %d",
                                drift.distance_mm(), drift.sigmas(),
                                drift.previous_revision());
+        if (drift.has_rotation()) {
+          err << absl::StrFormat(", turned %.3f deg (%.1f sigma)",
+                                 drift.rotation().angle_deg(),
+                                 drift.rotation().sigmas());
+        }
       }
       err << "\n";
     }

@@ -98,8 +98,13 @@ std::string Stddev(const v1::ToolRecord& r) {
 std::string DriftCell(const v1::ToolRecord& r) {
   const v1::Drift& d = r.drift();
   if (r.kind() == v1::RECORD_KIND_DELETION || !d.has_previous()) return "-";
-  return absl::StrFormat("%.3f mm %.1fs%s", d.distance_mm(), d.sigmas(),
-                         d.exceeds_limit() ? " !" : "");
+  std::string cell = absl::StrFormat("%.3f mm %.1fs%s", d.distance_mm(),
+                                     d.sigmas(), d.exceeds_limit() ? " !" : "");
+  if (d.has_rotation()) {
+    absl::StrAppendFormat(&cell, ", %.3f deg %.1fs", d.rotation().angle_deg(),
+                          d.rotation().sigmas());
+  }
+  return cell;
 }
 
 std::string Table(const std::vector<v1::ToolRecord>& records, bool with_drift) {

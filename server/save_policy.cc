@@ -60,14 +60,22 @@ v1::ToolRecord RecordOf(const v1::CalibrateRequest& request,
   record.set_note(request.save().note());
   record.set_request_id(request.request_id());
   record.set_source(result.source());
+  if (result.has_tool_frame())
+    *record.mutable_tool_frame() = result.tool_frame();
   return record;
 }
 
 std::string DriftText(const v1::Drift& drift) {
   if (!drift.has_previous()) return "first record";
-  return absl::StrFormat("drift %.3f mm (%.1f sigma)%s", drift.distance_mm(),
-                         drift.sigmas(),
-                         drift.exceeds_limit() ? " OVER LIMIT" : "");
+  std::string text = absl::StrFormat(
+      "drift %.3f mm (%.1f sigma)%s", drift.distance_mm(), drift.sigmas(),
+      drift.exceeds_limit() ? " OVER LIMIT" : "");
+  if (drift.has_rotation()) {
+    absl::StrAppendFormat(&text, ", turned %.3f deg (%.1f sigma)",
+                          drift.rotation().angle_deg(),
+                          drift.rotation().sigmas());
+  }
+  return text;
 }
 
 v1::SaveOutcome SavePolicy::Apply(const v1::CalibrateRequest& request,

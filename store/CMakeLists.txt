@@ -12,5 +12,5 @@ add_library(tcpcal::store ALIAS tcpcal_store)
 target_include_directories(tcpcal_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_store
   PUBLIC tcpcal::proto absl::status absl::statusor absl::strings
-  PRIVATE SQLite::SQLite3 PkgConfig::LIBPQ
+  PRIVATE SQLite::SQLite3 PkgConfig::LIBPQ Eigen3::Eigen
 )

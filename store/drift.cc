@@ -1,11 +1,50 @@
 #include "store/drift.h"
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cmath>
 
 namespace tcpcal {
 namespace {
 
 bool LimitOn(double value) { return value > 0; }  // false for NaN too
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+Eigen::Matrix3d RotationOf(const v1::ToolFrame& frame) {
+  const v1::Quaternion& q = frame.rotation();
+  return Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z())
+      .normalized()
+      .toRotationMatrix();
+}
+
+// The orientation's change: d = Log(R_prev^T R_next), about the previous
+// frame's tool axes, and |d| over the combined standard deviation about
+// d's axis (each record's rotation covariance is about its own tool axes,
+// which differ from the previous ones by d only: negligible for a drift).
+v1::RotationDrift ComputeRotationDrift(const v1::ToolFrame& previous,
+                                       const v1::ToolFrame& next) {
+  v1::RotationDrift drift;
+  const Eigen::AngleAxisd turn(RotationOf(previous).transpose() *
+                               RotationOf(next));
+  const Eigen::Vector3d d = turn.angle() * turn.axis();
+  drift.set_angle_deg(turn.angle() * kRadToDeg);
+  drift.mutable_rotation_deg()->set_x(d.x() * kRadToDeg);
+  drift.mutable_rotation_deg()->set_y(d.y() * kRadToDeg);
+  drift.mutable_rotation_deg()->set_z(d.z() * kRadToDeg);
+  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+  for (const v1::ToolFrame* f : {&previous, &next}) {
+    if (f->rotation_covariance_size() != 9) continue;
+    for (int i = 0; i < 9; ++i) c(i / 3, i % 3) += f->rotation_covariance(i);
+  }
+  if (turn.angle() > 0.0) {
+    const double variance = turn.axis().dot(c * turn.axis());
+    if (variance > 0.0 && std::isfinite(variance)) {
+      drift.set_sigmas(turn.angle() / std::sqrt(variance));
+    }
+  }
+  return drift;
+}
 
 }  // namespace
 
@@ -52,6 +91,11 @@ v1::Drift ComputeDrift(const v1::ToolRecord& previous,
   drift.set_limit_sigmas(sigmas_on ? limit.max_sigmas : 0);
   drift.set_exceeds_limit((mm_on && distance > limit.max_mm) ||
                           (sigmas_on && sigmas > limit.max_sigmas));
+  if (previous.tool_frame().has_rotation() &&
+      next.tool_frame().has_rotation()) {
+    *drift.mutable_rotation() =
+        ComputeRotationDrift(previous.tool_frame(), next.tool_frame());
+  }
   return drift;
 }
 

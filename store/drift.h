@@ -18,6 +18,9 @@ namespace tcpcal {
 //     <= 0 (or NaN) is off; limit_mm / limit_sigmas echo the limits in force
 //     (0 when off).
 // A covariance of any size other than 9 counts as empty.
+// When both records have a tool frame, rotation holds the orientation's
+// change (degrees, and sigmas from their rotation covariances); the limits
+// are on the TCP only.
 v1::Drift ComputeDrift(const v1::ToolRecord& previous,
                        const v1::ToolRecord& next,
                        const DriftLimitValues& limit);

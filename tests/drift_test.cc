@@ -132,5 +132,38 @@ TEST(DriftTest, NoVarianceAlongTheDriftIsZeroSigmas) {
             0);
 }
 
+// A tool frame turned by angle_deg about the tool's z axis from identity,
+// with rotation standard deviation sigma_deg per axis.
+void SetFrame(double angle_deg, double sigma_deg, v1::ToolRecord* r) {
+  const double half = angle_deg * M_PI / 360.0;
+  v1::Quaternion* q = r->mutable_tool_frame()->mutable_rotation();
+  q->set_w(std::cos(half));
+  q->set_z(std::sin(half));
+  const double v = std::pow(sigma_deg * M_PI / 180.0, 2);
+  for (double c : Diagonal(v, v, v)) {
+    r->mutable_tool_frame()->add_rotation_covariance(c);
+  }
+}
+
+TEST(DriftTest, RotationInDegreesAndSigmasBesideTheTcp) {
+  v1::ToolRecord a = Record(1, 0, 0, 100), b = Record(2, 0, 0, 100);
+  SetFrame(10.0, 0.1, &a);
+  SetFrame(10.5, 0.1, &b);
+  const v1::Drift d = ComputeDrift(a, b, DriftLimitValues());
+  ASSERT_TRUE(d.has_rotation());
+  EXPECT_NEAR(d.rotation().angle_deg(), 0.5, 1e-9);
+  EXPECT_NEAR(d.rotation().rotation_deg().z(), 0.5, 1e-9);
+  EXPECT_NEAR(d.rotation().rotation_deg().x(), 0.0, 1e-12);
+  // 0.5 deg over sqrt(0.1^2 + 0.1^2) deg.
+  EXPECT_NEAR(d.rotation().sigmas(), 0.5 / std::sqrt(0.02), 1e-6);
+  EXPECT_FALSE(d.exceeds_limit());  // the limits are on the TCP
+}
+
+TEST(DriftTest, NoRotationDriftWithoutBothFrames) {
+  v1::ToolRecord a = Record(1, 0, 0, 100), b = Record(2, 0, 0, 100);
+  SetFrame(10.0, 0.1, &b);
+  EXPECT_FALSE(ComputeDrift(a, b, DriftLimitValues()).has_rotation());
+}
+
 }  // namespace
 }  // namespace tcpcal
