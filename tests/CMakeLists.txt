@@ -62,7 +62,8 @@ tcpcal_add_test(approach_log_test DATASETS SOURCES approach_log_test.cc
   LIBS tcpcal::io tcpcal::testing)
 tcpcal_add_test(robot_model_file_test DATASETS SOURCES robot_model_file_test.cc
   LIBS tcpcal::io tcpcal::engine tcpcal::testing)
-tcpcal_add_test(engine_test SOURCES engine_test.cc LIBS tcpcal::engine)
+tcpcal_add_test(engine_test SOURCES engine_test.cc
+  LIBS tcpcal::engine tcpcal::testing)
 tcpcal_add_test(datasets_test DATASETS SOURCES datasets_test.cc
   LIBS tcpcal::io tcpcal::engine)
 tcpcal_add_test(output_test DATASETS SOURCES output_test.cc LIBS tcpcal::cli)
@@ -154,8 +155,14 @@ add_test(NAME check_datasets_joints
 add_test(NAME check_bad_inputs
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/contract/check_bad_inputs.py
           $<TARGET_FILE:tcpcal> -- ${TCPCAL_DATASETS_DIR}/bad)
+# The tool frame (stage 2): TCP and rotation against the truth files'
+# Cramer-Rao bounds, the 5D spin named, malformed orientation rows refused
+# by line.
+add_test(NAME check_frame
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/contract/check_frame.py
+          $<TARGET_FILE:tcpcal> -- ${TCPCAL_DATASETS_DIR}/frame)
 set_tests_properties(check_datasets check_datasets_joints check_bad_inputs
-  PROPERTIES TIMEOUT 300)
+  check_frame PROPERTIES TIMEOUT 300)
 
 # The optional extra: the same checks from the data source beside the
 # checkout (../shared, if there), on its own datasets. Skipped without it.

@@ -118,6 +118,71 @@ TEST(ParseApproachLogTest, ReadsAQuaternionLog) {
   EXPECT_DOUBLE_EQ(p.problem.poses(1).quaternion().w(), 1.0);
 }
 
+// ---------------------------------------------------------------- tool frame
+
+TEST(ParseApproachLogTest, OrientationRolesCarryTheirAxisAndPlane) {
+  const ApproachLog log = Parse(
+      "group,role,x,y,z,qw,qx,qy,qz\n"
+      "0,tool,1,2,3,1,0,0,0\n"
+      "0,AXIS-X,1,2,3,1,0,0,0\n"
+      "0,xy+y,1,2,3,1,0,0,0\n"
+      "0,xz-z,1,2,3,1,0,0,0\n"
+      "0,origin,1,2,3,1,0,0,0\n"
+      "0,jog+z,5,2,3,1,0,0,0\n");
+  ASSERT_EQ(log.problems.size(), 1u);
+  const v1::Problem& p = log.problems[0].problem;
+  EXPECT_TRUE(log.problems[0].errors.empty()) << JoinErrors(log);
+  ASSERT_EQ(p.poses_size(), 6);
+  EXPECT_EQ(p.poses(0).tool_axis(), v1::TOOL_AXIS_UNSPECIFIED);
+  EXPECT_EQ(p.poses(1).role(), v1::POSE_ROLE_AXIS);
+  EXPECT_EQ(p.poses(1).tool_axis(), v1::TOOL_AXIS_NEG_X);
+  EXPECT_EQ(p.poses(2).role(), v1::POSE_ROLE_PLANE);
+  EXPECT_EQ(p.poses(2).tool_plane(), v1::TOOL_PLANE_XY);
+  EXPECT_EQ(p.poses(2).tool_axis(), v1::TOOL_AXIS_POS_Y);
+  EXPECT_EQ(p.poses(3).tool_plane(), v1::TOOL_PLANE_XZ);
+  EXPECT_EQ(p.poses(3).tool_axis(), v1::TOOL_AXIS_NEG_Z);
+  EXPECT_EQ(p.poses(4).role(), v1::POSE_ROLE_ORIGIN);
+  EXPECT_EQ(p.poses(5).role(), v1::POSE_ROLE_JOG);
+  EXPECT_EQ(p.poses(5).tool_axis(), v1::TOOL_AXIS_POS_Z);
+}
+
+TEST(ParseApproachLogTest, AnUnknownAxisRoleNamesItsLineOnly) {
+  const ApproachLog log = Parse(
+      "role,x,y,z,qw,qx,qy,qz\ntool,1,2,3,1,0,0,0\naxis+q,1,2,3,1,0,0,0\n");
+  ASSERT_EQ(log.problems[0].errors.size(), 1u);
+  EXPECT_TRUE(Contains(log.problems[0].errors[0], "log.csv:3: column role"));
+}
+
+TEST(ParseApproachLogTest, AJogNeedsItsGroupsOrigin) {
+  const std::string error = OneRowError(
+      "group,role,x,y,z,qw,qx,qy,qz\n"
+      "0,origin,1,2,3,1,0,0,0\n"
+      "1,tool,1,2,3,1,0,0,0\n"
+      "1,jog+x,1,2,3,1,0,0,0\n");
+  EXPECT_TRUE(Contains(error, "log.csv:4:"));
+  EXPECT_TRUE(Contains(error, "origin"));
+}
+
+TEST(ParseApproachLogTest, ASecondOriginInAGroupIsAnErrorOfThatRow) {
+  const std::string error = OneRowError(
+      "role,x,y,z,qw,qx,qy,qz\n"
+      "origin,1,2,3,1,0,0,0\n"
+      "origin,1,2,3,1,0,0,0\n"
+      "jog+x,5,2,3,1,0,0,0\n");
+  EXPECT_TRUE(Contains(error, "log.csv:3: a second origin"));
+  EXPECT_TRUE(Contains(error, "line 2"));
+}
+
+TEST(ParseApproachLogTest, AJogKeepsItsOriginsOrientation) {
+  const std::string error = OneRowError(
+      "role,x,y,z,a,b,c\n"
+      "origin,1,2,3,10,20,30\n"
+      "jog+x,5,2,3,10,20,30.05\n"
+      "jog+y,5,2,3,10,20,31\n");
+  EXPECT_TRUE(Contains(error, "log.csv:4: the jog's orientation"));
+  EXPECT_TRUE(Contains(error, "1.000 deg"));
+}
+
 TEST(ParseApproachLogTest, WithoutRobotAndToolTheFileIsOneProblem) {
   const ApproachLog log =
       Parse("x,y,z,qw,qx,qy,qz\n1,2,3,1,0,0,0\n4,5,6,0,1,0,0\n");

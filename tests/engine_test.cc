@@ -3,10 +3,14 @@
 #include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <random>
 #include <string>
 
 #include "engine/batch.h"
 #include "engine/convert.h"
+#include "solver/rotation.h"
+#include "tests/support/synthetic_frame.h"
 
 namespace tcpcal {
 namespace {
@@ -178,6 +182,148 @@ TEST(ParallelFor, RunsEveryIndexOnceAndReportsProgress) {
   ParallelFor(1000, options, [&](int i) { ++hits[i]; });
   for (int h : hits) ASSERT_EQ(h, 1);
   EXPECT_EQ(last_done, 1000);
+}
+
+// A synthetic frame problem as a proto (matrices, roles and axes).
+v1::Problem FrameProblem(testing::FrameProcedure procedure,
+                         Eigen::Matrix3d* truth) {
+  testing::FrameSpec spec;
+  spec.procedure = procedure;
+  std::mt19937_64 rng(5);
+  const testing::FrameSynthetic s = testing::MakeFrameSynthetic(spec, rng);
+  *truth = s.tool_rotation;
+  v1::Problem proto;
+  proto.set_robot("r");
+  proto.set_tool("t");
+  for (size_t i = 0; i < s.problem.poses.size(); ++i) {
+    const FlangePose& in = s.problem.poses[i];
+    v1::Pose* p = proto.add_poses();
+    p->mutable_position()->set_x(in.flange_in_world.x());
+    p->mutable_position()->set_y(in.flange_in_world.y());
+    p->mutable_position()->set_z(in.flange_in_world.z());
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        p->mutable_matrix()->add_m(in.world_from_flange_rotation(r, c));
+      }
+    }
+    p->set_source("log.csv:" + std::to_string(i + 2));
+    switch (in.role) {
+      case PoseRole::kAxis:
+        p->set_role(v1::POSE_ROLE_AXIS);
+        break;
+      case PoseRole::kPlane:
+        p->set_role(v1::POSE_ROLE_PLANE);
+        p->set_tool_plane(in.plane_normal_axis == 2   ? v1::TOOL_PLANE_XY
+                          : in.plane_normal_axis == 1 ? v1::TOOL_PLANE_XZ
+                                                      : v1::TOOL_PLANE_YZ);
+        break;
+      case PoseRole::kJog:
+        p->set_role(v1::POSE_ROLE_JOG);
+        break;
+      case PoseRole::kOrigin:
+        p->set_role(v1::POSE_ROLE_ORIGIN);
+        break;
+      default:
+        continue;
+    }
+    p->set_tool_axis(static_cast<v1::ToolAxis>(1 + 2 * in.tool_axis +
+                                               (in.axis_sign < 0 ? 1 : 0)));
+  }
+  return proto;
+}
+
+double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle() * 180.0 / M_PI;
+}
+
+TEST(SolveProblem, ToolFrameInEveryConvention) {
+  Eigen::Matrix3d truth;
+  const v1::Result r = SolveProblem(
+      FrameProblem(testing::FrameProcedure::kFanucSixPointXz, &truth));
+  ASSERT_EQ(r.status(), v1::STATUS_OK) << r.message();
+  ASSERT_TRUE(r.has_tool_frame());
+  const v1::ToolFrame& f = r.tool_frame();
+  EXPECT_EQ(f.status(), v1::STATUS_OK) << f.message();
+  std::string error;
+  Eigen::Matrix3d from_quaternion, from_abc, from_wpr, from_vector, from_matrix;
+  ASSERT_TRUE(RotationFromQuaternion(f.rotation().w(), f.rotation().x(),
+                                     f.rotation().y(), f.rotation().z(),
+                                     &from_quaternion, &error));
+  EXPECT_GE(f.rotation().w(), 0.0);
+  ASSERT_TRUE(RotationFromKukaAbc(f.kuka_abc().a(), f.kuka_abc().b(),
+                                  f.kuka_abc().c(), &from_abc, &error));
+  ASSERT_TRUE(RotationFromFanucWpr(f.fanuc_wpr().w(), f.fanuc_wpr().p(),
+                                   f.fanuc_wpr().r(), &from_wpr, &error));
+  ASSERT_TRUE(RotationFromRotationVector(
+      f.rotation_vector().x(), f.rotation_vector().y(), f.rotation_vector().z(),
+      &from_vector, &error));
+  ASSERT_EQ(f.matrix().m_size(), 9);
+  ASSERT_TRUE(RotationFromMatrix(f.matrix().m().data(), &from_matrix, &error));
+  EXPECT_LT(AngleDeg(truth, from_quaternion), 0.1);
+  for (const Eigen::Matrix3d* m :
+       {&from_abc, &from_wpr, &from_vector, &from_matrix}) {
+    EXPECT_LT(AngleDeg(from_quaternion, *m), 1e-9);
+  }
+  ASSERT_EQ(f.rotation_covariance_size(), 9);
+  ASSERT_EQ(f.rotation_stddev_deg_size(), 3);
+  ASSERT_EQ(f.covariance_size(), 36);
+  EXPECT_NEAR(f.rotation_stddev_deg(1),
+              std::sqrt(f.rotation_covariance(4)) * 180.0 / M_PI, 1e-12);
+  // The 6x6's TCP block is the result's TCP covariance.
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_DOUBLE_EQ(f.covariance(6 * i + j), r.tcp_covariance(3 * i + j));
+    }
+  }
+  EXPECT_EQ(f.unobservable_rotation_axes_size(), 0);
+  EXPECT_EQ(f.jog_sigma_mm(), 0.03);
+}
+
+TEST(SolveProblem, TcpOnlyResultHasNoToolFrame) {
+  const v1::Result r = SolveProblem(Parse(kFourPoint));
+  ASSERT_EQ(r.status(), v1::STATUS_OK);
+  EXPECT_FALSE(r.has_tool_frame());
+}
+
+TEST(FromProto, AnAxisPoseNeedsItsToolAxis) {
+  Eigen::Matrix3d truth;
+  v1::Problem proto =
+      FrameProblem(testing::FrameProcedure::kAbbElongator, &truth);
+  proto.mutable_poses(4)->clear_tool_axis();
+  const v1::Result r = SolveProblem(proto);
+  EXPECT_EQ(r.status(), v1::STATUS_INVALID_INPUT);
+  EXPECT_NE(r.message().find("poses[4].tool_axis"), std::string::npos)
+      << r.message();
+  EXPECT_NE(r.message().find("log.csv:6"), std::string::npos);
+}
+
+TEST(SolveProblem, ASolverRefusalNamingAPoseGetsItsSource) {
+  Eigen::Matrix3d truth;
+  v1::Problem proto =
+      FrameProblem(testing::FrameProcedure::kAbbElongator, &truth);
+  proto.mutable_options()->set_formulation(v1::FORMULATION_PAIRWISE);
+  const v1::Result r = SolveProblem(proto);
+  EXPECT_EQ(r.status(), v1::STATUS_INVALID_INPUT);
+  EXPECT_NE(r.message().find("pose 4 (axis+z)"), std::string::npos)
+      << r.message();
+  EXPECT_NE(r.message().find("(log.csv:6)"), std::string::npos);
+}
+
+TEST(FromProto, CadFrameAndFreeSpinAndJogSigma) {
+  v1::Problem proto = Parse(kFourPoint);
+  proto.mutable_cad_frame()->mutable_rotation()->set_w(1.0);
+  proto.mutable_cad_frame()->set_sigma_deg(0.5);
+  proto.set_free_spin(true);
+  proto.mutable_options()->set_jog_sigma_mm(0.02);
+  Problem problem;
+  SolveOptions options;
+  ASSERT_TRUE(FromProto(proto, &problem, &options).ok());
+  ASSERT_TRUE(problem.cad_frame.has_value());
+  EXPECT_NEAR(problem.cad_frame->sigma_rad, 0.5 * M_PI / 180.0, 1e-15);
+  EXPECT_TRUE(problem.free_spin);
+  EXPECT_EQ(options.jog_sigma_mm, 0.02);
+  proto.mutable_cad_frame()->mutable_rotation()->set_w(0.5);
+  EXPECT_FALSE(FromProto(proto, &problem, &options).ok());
 }
 
 }  // namespace

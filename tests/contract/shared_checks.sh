@@ -16,4 +16,10 @@ status=0
 /usr/bin/python3 "$shared/tools/check_datasets.py" "$cli" -- "$shared/datasets" || status=1
 /usr/bin/python3 "$shared/tools/check_datasets.py" "$cli" -- "$shared/datasets/joints" || status=1
 /usr/bin/python3 "$shared/tools/check_bad_inputs.py" "$cli" -- "$shared/datasets/bad" || status=1
+if [ -d "$shared/datasets/frame" ]; then
+  # The shared folder's own check_frame.py if it has one, else ours.
+  check_frame="$shared/tools/check_frame.py"
+  [ -f "$check_frame" ] || check_frame="$(dirname "$0")/check_frame.py"
+  /usr/bin/python3 "$check_frame" "$cli" -- "$shared/datasets/frame" || status=1
+fi
 exit $status
