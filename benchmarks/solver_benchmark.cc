@@ -280,6 +280,47 @@ BENCHMARK_CAPTURE(BM_LongStream, closed_form, LossType::kNone)->Apply(LongCase);
 BENCHMARK_CAPTURE(BM_LongStream, robust, LossType::kCauchy)->Apply(LongCase);
 BENCHMARK(BM_LongStreamRead)->Apply(LongCase);
 
+// --- The tool frame (stage 2): a 6D frame from 6 rows (ABB elongator:
+// 4 approaches, axis+z, axis+x) beside the TCP-only solve of its 4
+// approach rows, both under the default Cauchy loss.
+//   build/benchmarks/tcpcal_benchmarks --benchmark_filter='BM_Frame6D'
+
+Problem FrameLogProblem(bool approach_rows_only) {
+  absl::StatusOr<ApproachLog> log =
+      ReadApproachLog(DatasetPath("frame/abb_elongator.csv"));
+  Problem problem;
+  SolveOptions options;
+  if (!log.ok() || log->problems.empty() ||
+      !FromProto(log->problems[0].problem, &problem, &options).ok()) {
+    return problem;
+  }
+  if (approach_rows_only) {
+    std::vector<FlangePose> touches;
+    for (const FlangePose& p : problem.poses) {
+      if (p.role == PoseRole::kTool) touches.push_back(p);
+    }
+    problem.poses = touches;
+  }
+  return problem;
+}
+
+void BM_Frame6D(benchmark::State& state, bool approach_rows_only) {
+  const Problem problem = FrameLogProblem(approach_rows_only);
+  if (problem.poses.empty()) {
+    state.SkipWithError("cannot read datasets/frame/abb_elongator.csv");
+    return;
+  }
+  const SolveOptions options;
+  for (auto _ : state) {
+    SolveResult r = Solve(problem, options);
+    benchmark::DoNotOptimize(r.tcp_in_flange);
+  }
+  state.counters["rows"] = static_cast<double>(problem.poses.size());
+}
+
+BENCHMARK_CAPTURE(BM_Frame6D, six_rows, false)->Apply(Micro);
+BENCHMARK_CAPTURE(BM_Frame6D, approach_rows_only, true)->Apply(Micro);
+
 // --- fleet.csv end to end through the CLI, in process.
 
 void BM_FleetReadOnly(benchmark::State& state) {
@@ -331,15 +372,15 @@ void BM_FleetToJson(benchmark::State& state) {
   }
 }
 
-// threads: the --threads value (0: all cores, the CLI default).
-void BM_FleetEndToEnd(benchmark::State& state, int threads) {
-  const std::vector<std::string> args = {"solve",
-                                         "--format",
-                                         "json",
-                                         "--quiet",
-                                         "--threads",
-                                         std::to_string(threads),
-                                         DatasetPath("fleet.csv")};
+// threads: the --threads value (0: all cores, the CLI default); file: the
+// fleet log (fleet.csv: 300 TCP problems; frame/frame_fleet.csv: 120 tool
+// frames).
+void BM_FleetEndToEnd(benchmark::State& state, int threads,
+                      const char* file = "fleet.csv") {
+  const std::vector<std::string> args = {
+      "solve",          "--format",  "json",
+      "--quiet",        "--threads", std::to_string(threads),
+      DatasetPath(file)};
   {
     std::ostringstream out, err;
     const int code = RunCli(args, out, err);
@@ -372,6 +413,12 @@ BENCHMARK(BM_FleetSolveBatch)->Apply(FleetCase);
 BENCHMARK(BM_FleetToJson)->Apply(FleetCase);
 BENCHMARK_CAPTURE(BM_FleetEndToEnd, all_cores, 0)->Apply(FleetCase);
 BENCHMARK_CAPTURE(BM_FleetEndToEnd, one_thread, 1)->Apply(FleetCase);
+BENCHMARK_CAPTURE(BM_FleetEndToEnd, frame_fleet_all_cores, 0,
+                  "frame/frame_fleet.csv")
+    ->Apply(FleetCase);
+BENCHMARK_CAPTURE(BM_FleetEndToEnd, frame_fleet_one_thread, 1,
+                  "frame/frame_fleet.csv")
+    ->Apply(FleetCase);
 
 }  // namespace
 }  // namespace tcpcal

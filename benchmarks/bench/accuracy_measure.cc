@@ -2,7 +2,9 @@
 // logs, reads each with its truth file (or robot model), and solves every
 // problem by every estimator.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -95,6 +97,18 @@ bool ReadTruth(
       if (NumberList(p, "crlb_tcp_cov", 9, &v)) {
         for (int k = 0; k < 9; ++k) t.crlb(k / 3, k % 3) = v[k];
         t.has_crlb = t.crlb.allFinite() && t.crlb.trace() > 0.0;
+      }
+    }
+    if (NumberList(p, "tool_rotation_quat", 4, &v)) {
+      t.has_rotation = true;
+      t.rotation = Eigen::Quaterniond(v[0], v[1], v[2], v[3])
+                       .normalized()
+                       .toRotationMatrix();
+      t.expect_frame_status = StringField(p, "expect_frame_status");
+      if (NumberList(p, "crlb_rotation_cov_rad2", 9, &v)) {
+        for (int k = 0; k < 9; ++k) t.crlb_rotation(k / 3, k % 3) = v[k];
+        t.has_crlb_rotation =
+            t.crlb_rotation.allFinite() && t.crlb_rotation.trace() > 0.0;
       }
     }
     if (NumberList(p, "outliers", 0, &v)) {
@@ -198,6 +212,17 @@ absl::StatusOr<v1::RobotModel> RobotModelFromArgs(const fs::path& log) {
   return ReadRobotModelFile(model_path.string(), links);
 }
 
+// `--jog-sigma MM` of the NAME.args file beside a log, or 0.
+double JogSigmaFromArgs(const fs::path& log) {
+  std::ifstream in(log.parent_path() / (log.stem().string() + ".args"));
+  std::vector<std::string> words;
+  for (std::string word; in >> word;) words.push_back(word);
+  for (size_t i = 0; i + 1 < words.size(); ++i) {
+    if (words[i] == "--jog-sigma") return std::atof(words[i + 1].c_str());
+  }
+  return 0.0;
+}
+
 FileRun ReadFile(const std::string& name, const fs::path& path,
                  const AccuracyOptions& options) {
   const std::optional<Eigen::Vector3d>& reference_flag = options.reference_tcp;
@@ -268,6 +293,12 @@ FileRun ReadFile(const std::string& name, const fs::path& path,
       }
       f.problems.push_back(std::move(run));
       continue;
+    }
+    // The jog noise a frame log was recorded with (its .args, as the CLI
+    // reads it).
+    const double jog_sigma = JogSigmaFromArgs(path);
+    if (jog_sigma > 0.0) {
+      lp.problem.mutable_options()->set_jog_sigma_mm(jog_sigma);
     }
     Problem problem;
     SolveOptions solve_options;

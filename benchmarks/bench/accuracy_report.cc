@@ -63,6 +63,20 @@ struct Aggregate {
   int delta_count = 0;
   double published_delta = kNan;
   Eigen::Vector3d single_tcp = Eigen::Vector3d::Constant(kNan);
+  // The tool frame (truth with a rotation, frame OK).
+  int frames = 0, frames_expected = 0, rotation_count = 0;
+  double sum_rotation2 = 0, sum_rotation2_crlb = 0, sum_rotation_crlb = 0;
+  int rotation_crlb_count = 0;
+
+  double RotationRmsDeg() const {
+    return rotation_count > 0 ? std::sqrt(sum_rotation2 / rotation_count)
+                              : kNan;
+  }
+  double RotationOverCrlb() const {
+    return rotation_crlb_count > 0
+               ? std::sqrt(sum_rotation2_crlb / sum_rotation_crlb)
+               : kNan;
+  }
 
   double RmsError() const {
     return judged > 0 ? std::sqrt(sum_error2 / judged) : kNan;
@@ -99,6 +113,20 @@ Aggregate Aggregated(const FileRun& f, size_t k) {
       a.found += j.outliers_found;
       a.missed += j.outliers_missed;
       a.extra += j.outliers_extra;
+      if (p.truth.has_rotation && e.has_frame) {
+        ++a.frames;
+        a.frames_expected += j.frame_as_expected;
+        if (std::isfinite(j.rotation_error_deg)) {
+          ++a.rotation_count;
+          a.sum_rotation2 += j.rotation_error_deg * j.rotation_error_deg;
+          if (std::isfinite(j.rotation_over_crlb)) {
+            const double rad = j.rotation_error_deg * M_PI / 180.0;
+            ++a.rotation_crlb_count;
+            a.sum_rotation2_crlb += rad * rad;
+            a.sum_rotation_crlb += p.truth.crlb_rotation.trace();
+          }
+        }
+      }
       if (std::isfinite(j.error_mm)) {
         ++a.judged;
         a.sum_error2 += j.error_mm * j.error_mm;
@@ -174,6 +202,13 @@ Json ProblemJson(const ProblemRun& p, size_t k) {
     j["outliers_found"] = jd.outliers_found;
     j["outliers_missed"] = jd.outliers_missed;
     j["outliers_extra"] = jd.outliers_extra;
+    if (p.truth.has_rotation) {
+      j["expected_frame_status"] = p.truth.expect_frame_status;
+      j["frame_status"] = e.has_frame ? ToString(e.frame_status) : "absent";
+      j["rotation_error_deg"] = jd.rotation_error_deg;
+      j["rotation_over_crlb"] = jd.rotation_over_crlb;
+      j["rotation_chi2_crlb"] = jd.rotation_chi2_crlb;
+    }
   } else {
     const std::optional<Eigen::Vector3d> c = Consensus(p);
     j["delta_consensus_mm"] =
@@ -321,6 +356,12 @@ void AddEstimator(const FileRun& f, const FileFacts& facts, size_t k,
     j["outliers_found"] = a.found;
     j["outliers_missed"] = a.missed;
     j["outliers_extra"] = a.extra;
+    if (a.frames > 0) {
+      j["frames"] = a.frames;
+      j["frame_as_expected"] = a.frames_expected;
+      j["rotation_rms_deg"] = a.RotationRmsDeg();
+      j["rotation_error_over_crlb"] = a.RotationOverCrlb();
+    }
     const bool na = a.applicable == 0;
     table->AddRow({name, status,
                    na ? "n/a" : Ratio(a.expected, facts.problems_with_truth),
@@ -449,6 +490,20 @@ void AddFile(const FileRun& f, const AccuracyOptions& options, Json* d,
   }
   if (!f.truth_error.empty()) {
     note += "\nTruth file ignored: " + MdCell(f.truth_error) + "\n";
+  }
+  // The tool frame's figures, per estimator that computes one.
+  for (size_t k = 0; k < AllEstimators().size(); ++k) {
+    const Aggregate a = Aggregated(f, k);
+    if (a.frames == 0) continue;
+    note += "\nTool frame, " + Code(AllEstimators()[k].name) +
+            ": frame status " + Ratio(a.frames_expected, a.frames) +
+            " as expected";
+    if (a.rotation_count > 0) {
+      note += ", rotation error " + FormatNumber(a.RotationRmsDeg(), Fixed(4)) +
+              " deg RMS = " + FormatNumber(a.RotationOverCrlb(), Fixed(2)) +
+              " x CRLB";
+    }
+    note += "\n";
   }
   (truth_table ? md->with_truth : md->without_truth) +=
       heading + "\n\n" + table.Markdown() + note + "\n";

@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
@@ -26,7 +27,25 @@ Estimate FromSolveResult(const SolveResult& r) {
     if (r.has_covariance) e.covariance = r.tcp_covariance_mm2;
   }
   e.outliers = r.outliers;
+  if (r.tool_frame) {
+    e.has_frame = true;
+    e.frame_status = r.tool_frame->status;
+    e.rotation = r.tool_frame->tool_rotation;
+    e.has_rotation_covariance = r.tool_frame->has_covariance;
+    e.rotation_covariance = r.tool_frame->rotation_covariance_rad2;
+  }
   return e;
+}
+
+// The TCP-only estimators written here take no orientation rows.
+bool HasOrientationRows(const Problem& problem) {
+  for (const FlangePose& p : problem.poses) {
+    if (p.role == PoseRole::kAxis || p.role == PoseRole::kPlane ||
+        p.role == PoseRole::kJog) {
+      return true;
+    }
+  }
+  return false;
 }
 
 Estimate PairwiseAveraged(const Problem& problem, const SolveOptions& base) {
@@ -246,6 +265,22 @@ Judgement Judge(const Estimate& estimate, const Truth& truth) {
       j.covered = j.chi2_reported <= kChi2Dof3P99;
     }
   }
+  if (truth.has_rotation && estimate.has_frame) {
+    j.frame_as_expected =
+        truth.expect_frame_status == ToString(estimate.frame_status);
+    if (estimate.frame_status == SolveStatus::kOk &&
+        truth.expect_frame_status == "OK") {
+      const Eigen::AngleAxisd turn(truth.rotation.transpose() *
+                                   estimate.rotation);
+      const Eigen::Vector3d d = turn.angle() * turn.axis();
+      j.rotation_error_deg = turn.angle() * 180.0 / M_PI;
+      if (truth.has_crlb_rotation) {
+        j.rotation_over_crlb =
+            turn.angle() / std::sqrt(truth.crlb_rotation.trace());
+        j.rotation_chi2_crlb = d.dot(truth.crlb_rotation.ldlt().solve(d));
+      }
+    }
+  }
   size_t a = 0, b = 0;  // merge the two ascending index lists
   while (a < truth.outliers.size() || b < estimate.outliers.size()) {
     if (b == estimate.outliers.size() ||
@@ -272,6 +307,14 @@ Estimate RunEstimator(EstimatorId id, const Problem& problem,
   Estimate e;
   SolveOptions options = base;
   options.formulation = Formulation::kPivot;
+  if ((id == EstimatorId::kClosedForm ||
+       id == EstimatorId::kPairwiseAveraged) &&
+      HasOrientationRows(problem)) {
+    e.applicable = false;
+    e.status = SolveStatus::kInvalidInput;
+    e.message = "a TCP-only estimator: the log has orientation rows";
+    return e;
+  }
   switch (id) {
     case EstimatorId::kClosedForm:
       e = ClosedFormLeastSquares(problem, base.rank_tolerance,

@@ -63,6 +63,14 @@ struct Estimate {
   bool has_covariance = false;
   std::vector<int> outliers;  // pose indices, ascending
   double seconds = 0.0;       // wall time of the solve alone
+  // The tool frame (problems with orientation rows; the engine's
+  // estimators only): its status, rotation (flange -> tool) and covariance
+  // about the tool's axes (rad^2).
+  bool has_frame = false;
+  SolveStatus frame_status = SolveStatus::kNotSolved;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d rotation_covariance = Eigen::Matrix3d::Zero();
+  bool has_rotation_covariance = false;
 };
 
 // Runs one estimator. base carries the problem's own options (sigma, ...);
@@ -84,6 +92,13 @@ struct Truth {
   bool has_crlb = false;
   std::vector<int> outliers;  // planted, ascending
   int poses = 0;
+  // Truth files of datasets/frame/: the tool rotation and its bound (rad^2,
+  // about the tool's own axes), expect_frame_status.
+  bool has_rotation = false;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d crlb_rotation = Eigen::Matrix3d::Zero();
+  bool has_crlb_rotation = false;
+  std::string expect_frame_status;
 };
 
 // The 3-dof chi-square 99% point: the reported covariance "covers" an error
@@ -102,6 +117,13 @@ struct Judgement {
   int outliers_found = 0;                 // planted and flagged
   int outliers_missed = 0;                // planted, not flagged
   int outliers_extra = 0;                 // flagged, not planted
+  // The tool frame, where the truth has a rotation and the frame is OK:
+  // the angle of R_true^T R_est (degrees), over sqrt(trace CRLB), and
+  // d^T CRLB^-1 d.
+  bool frame_as_expected = false;
+  double rotation_error_deg = std::nan("");
+  double rotation_over_crlb = std::nan("");
+  double rotation_chi2_crlb = std::nan("");
 };
 
 Judgement Judge(const Estimate& estimate, const Truth& truth);
