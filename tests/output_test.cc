@@ -166,9 +166,9 @@ v1::ToolFrame Frame(bool five_d) {
   f.set_message(five_d ? "only the tool's z axis is taught" : "determined");
   f.mutable_rotation()->set_w(1.0);
   f.mutable_kuka_abc()->set_a(-86.05127);
-  f.mutable_kuka_abc()->set_b(-35.02425);
+  f.mutable_kuka_abc()->set_b(-35.02431);
   f.mutable_kuka_abc()->set_c(153.88687);
-  for (double sd : {0.05477, 0.02445, 0.02502}) f.add_rotation_stddev_deg(sd);
+  for (double sd : {0.05477, 0.02441, 0.02502}) f.add_rotation_stddev_deg(sd);
   if (five_d) f.add_unobservable_rotation_axes()->set_z(1.0);
   return f;
 }
@@ -176,26 +176,26 @@ v1::ToolFrame Frame(bool five_d) {
 TEST(ToTable, ToolFramesInASecondTableOnlyWhenThereAreAny) {
   v1::BatchResponse response;
   *response.add_results() = OkResult(1, 2, 3);
+  v1::Result& five_d = *response.add_results() = OkResult(4, 5, 6);
+  five_d.set_tool("nozzle");
   const std::string tcp_only = ToTable(response);
   EXPECT_EQ(tcp_only.find("frame"), std::string::npos) << tcp_only;
   *response.mutable_results(0)->mutable_tool_frame() = Frame(false);
-  v1::Result& five_d = *response.add_results() = OkResult(4, 5, 6);
-  five_d.set_tool("nozzle");
-  *five_d.mutable_tool_frame() = Frame(true);
+  *response.mutable_results(1)->mutable_tool_frame() = Frame(true);
   const std::string table = ToTable(response);
   ASSERT_EQ(table.substr(0, tcp_only.size()), tcp_only);
   const std::vector<std::string> lines = Lines(table.substr(tcp_only.size()));
   ASSERT_GE(lines.size(), 4u) << table;
   EXPECT_EQ(lines[0], "");
   EXPECT_EQ(lines[1],
-            "robot  tool     frame               A [deg]   B [deg]   C [deg]  "
-            "sd rx [deg]  sd ry [deg]  sd rz [deg]");
+            "robot  tool     frame             A [deg]   B [deg]   C [deg]  sd "
+            "rx [deg]  sd ry [deg]  sd rz [deg]");
   EXPECT_EQ(lines[2],
-            "r1     gripper  OK                 -86.0513  -35.0242  153.8869  "
-            "     0.0548       0.0245       0.0250");
+            "r1     gripper  OK               -86.0513  -35.0243  153.8869     "
+            "  0.0548       0.0244       0.0250");
   EXPECT_EQ(lines[3],
-            "r1     nozzle   UNDERDETERMINED    -86.0513  -35.0242  153.8869  "
-            "     0.0548       0.0245         free");
+            "r1     nozzle   UNDERDETERMINED  -86.0513  -35.0243  153.8869     "
+            "  0.0548       0.0244         free");
   EXPECT_NE(table.find("r1/nozzle: OK: \n  tool frame: UNDERDETERMINED: only "
                        "the tool's z axis is taught\n  rotation not "
                        "determined about (0.0000, 0.0000, 1.0000) (tool "
@@ -259,7 +259,7 @@ TEST(ToolTable, SpellsOutItsColumnsAndDriftInSigma) {
   EXPECT_NE(details.find("tcp        22.1449 9.0857 10620.1000 mm"),
             std::string::npos)
       << details;
-  EXPECT_EQ(details.find("frame"), std::string::npos) << details;
+  EXPECT_EQ(details.find("\nframe"), std::string::npos) << details;
 }
 
 TEST(ToolTable, TheFramesTurnBesideTheTcpsDrift) {
@@ -276,11 +276,11 @@ TEST(ToolTable, TheFramesTurnBesideTheTcpsDrift) {
                          "turned 0.041 deg (1.3 sigma)\n"),
             std::string::npos)
       << details;
-  EXPECT_NE(details.find("frame      -86.0513 -35.0242 153.8869 deg (KUKA A, "
+  EXPECT_NE(details.find("frame      -86.0513 -35.0243 153.8869 deg (KUKA A, "
                          "B, C, flange -> tool), OK\n"),
             std::string::npos)
       << details;
-  EXPECT_NE(details.find("frame sd   0.0548 0.0245 0.0250 deg"),
+  EXPECT_NE(details.find("frame sd   0.0548 0.0244 0.0250 deg"),
             std::string::npos)
       << details;
 }
