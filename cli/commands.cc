@@ -19,8 +19,9 @@ constexpr char kVersion[] = "tcpcal 0.1.0";
 
 constexpr char kExitStatus[] =
     "exit status: 0 every problem OK, 1 some problem not OK (underdetermined, "
-    "invalid input, failed), 2 bad usage or a file refused as a whole, 3 the "
-    "server could not be reached or failed the call.";
+    "invalid input, failed, or its tool frame not determined), 2 bad usage or "
+    "a file refused as a whole, 3 the server could not be reached or failed "
+    "the call.";
 
 constexpr char kLibraryExitStatus[] =
     "exit status: 0 done, 1 no such %s or one the server refuses, 2 bad usage "

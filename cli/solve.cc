@@ -199,7 +199,12 @@ int PrintResults(const SolveFlags& flags, const v1::BatchResponse& response,
   }
   if (refused) return kExitRefused;
   for (const v1::Result& r : response.results()) {
-    if (r.status() != v1::STATUS_OK) return kExitNotOk;
+    // A tool frame the poses do not determine is not OK either (--free-spin
+    // makes a 5D tool's frame OK).
+    if (r.status() != v1::STATUS_OK ||
+        (r.has_tool_frame() && r.tool_frame().status() != v1::STATUS_OK)) {
+      return kExitNotOk;
+    }
   }
   return kExitOk;
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -80,6 +81,64 @@ TEST(Cli, ExitOneWhenAProblemIsNotOk) {
   EXPECT_EQ(response.results(0).status(), tcpcal::v1::STATUS_UNDERDETERMINED);
 }
 
+// A 5D log (one taught axis): the TCP is OK, the frame is not determined
+// about the spin, and the run says so with exit 1, unless --free-spin says
+// the tool is 5D on purpose.
+TEST(Cli, AFrameNotDeterminedIsNotOkUnlessItsSpinIsFreeOnPurpose) {
+  const std::string log = kDatasets + "/frame/z_axis_only.csv";
+  const CliRun taught = Tcpcal("solve --format json " + log);
+  EXPECT_EQ(taught.code, 1) << taught.err;
+  tcpcal::v1::BatchResponse response = ParseJson(taught.out);
+  ASSERT_EQ(response.results_size(), 1);
+  EXPECT_EQ(response.results(0).status(), tcpcal::v1::STATUS_OK);
+  EXPECT_EQ(response.results(0).tool_frame().status(),
+            tcpcal::v1::STATUS_UNDERDETERMINED);
+  const CliRun free_spin = Tcpcal("solve --free-spin --format json " + log);
+  EXPECT_EQ(free_spin.code, 0) << free_spin.err;
+  response = ParseJson(free_spin.out);
+  ASSERT_EQ(response.results_size(), 1);
+  const tcpcal::v1::ToolFrame& frame = response.results(0).tool_frame();
+  EXPECT_EQ(frame.status(), tcpcal::v1::STATUS_OK);
+  ASSERT_EQ(frame.unobservable_rotation_axes_size(), 1);
+  EXPECT_NEAR(std::abs(frame.unobservable_rotation_axes(0).z()), 1.0, 1e-3);
+  const CliRun table = Tcpcal("solve --free-spin " + log);
+  EXPECT_NE(table.out.find("sd rz [deg]"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("free"), std::string::npos) << table.out;
+}
+
+// --jog-sigma weighs the jog rows: the rotation's standard deviation about
+// the jogged axes grows with it.
+TEST(Cli, JogSigmaWeighsTheJogRows) {
+  const std::string log = kDatasets + "/frame/fanuc_six_point_xz.csv";
+  const auto stddev = [&](const std::string& flags) {
+    const CliRun run = Tcpcal("solve --format json " + flags + " " + log);
+    EXPECT_EQ(run.code, 0) << run.err;
+    const tcpcal::v1::BatchResponse response = ParseJson(run.out);
+    EXPECT_EQ(response.results_size(), 1);
+    const tcpcal::v1::ToolFrame& f = response.results(0).tool_frame();
+    EXPECT_EQ(f.rotation_stddev_deg_size(), 3);
+    return f.rotation_stddev_deg_size() == 3 ? f.rotation_stddev_deg(1) : 0.0;
+  };
+  const double fine = stddev("--jog-sigma 0.01");
+  const double coarse = stddev("--jog-sigma 0.1");
+  EXPECT_GT(coarse, 3.0 * fine);
+}
+
+// --cad-frame without its sigmas is the frame as given (the poses unused).
+TEST(Cli, CadFrameWithoutSigmasIsTakenAsGiven) {
+  const CliRun run = Tcpcal(
+      "solve --format json --robot r --tool t --cad-frame 1,2,3,10,20,30");
+  ASSERT_EQ(run.code, 0) << run.err;
+  const tcpcal::v1::BatchResponse response = ParseJson(run.out);
+  ASSERT_EQ(response.results_size(), 1);
+  const tcpcal::v1::Result& r = response.results(0);
+  EXPECT_DOUBLE_EQ(r.tcp().z(), 3.0);
+  EXPECT_EQ(r.tool_frame().status(), tcpcal::v1::STATUS_OK);
+  EXPECT_NEAR(r.tool_frame().kuka_abc().a(), 10.0, 1e-9);
+  EXPECT_NEAR(r.tool_frame().kuka_abc().b(), 20.0, 1e-9);
+  EXPECT_NEAR(r.tool_frame().kuka_abc().c(), 30.0, 1e-9);
+}
+
 TEST(Cli, ABadRowInvalidatesOnlyItsProblem) {
   const CliRun run =
       Tcpcal("solve --format json " + kDatasets + "/bad/fleet_one_bad_row.csv");
@@ -115,7 +174,11 @@ TEST(Cli, ExitTwoOnBadUsage) {
   EXPECT_EQ(Tcpcal("solve").code, 2);
   for (const char* flag :
        {"--loss wobbly", "--format xml", "--sigma -1", "--pin 1,2",
-        "--cad-tcp 1,2,x", "--formulation twisted", "--no-such-flag 1"}) {
+        "--cad-tcp 1,2,x", "--formulation twisted", "--no-such-flag 1",
+        "--jog-sigma 0", "--cad-frame 1,2,3,4,5", "--cad-frame 1,2,3,4,5,6,7",
+        "--cad-frame 1,2,3,4,5,6,-1,1",
+        "--cad-tcp 1,2,3 --cad-frame "
+        "1,2,3,4,5,6"}) {
     const CliRun run = Tcpcal(std::string("solve ") + flag + " " + kDatasets +
                               "/four_point.csv");
     EXPECT_EQ(run.code, 2) << flag;
@@ -129,7 +192,7 @@ TEST(Cli, HelpNamesEveryOption) {
   for (const char* flag :
        {"--reference-tcp", "--pin", "--cad-tcp", "--loss", "--loss-scale",
         "--sigma", "--formulation", "--format", "--threads", "--quiet",
-        "--outlier-threshold"}) {
+        "--outlier-threshold", "--cad-frame", "--jog-sigma", "--free-spin"}) {
     EXPECT_NE(run.out.find(flag), std::string::npos) << flag;
   }
   EXPECT_EQ(Tcpcal("--help").code, 0);

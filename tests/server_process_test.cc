@@ -279,7 +279,8 @@ ServerProcess* CliServerTest::server_ = nullptr;
 
 TEST_F(CliServerTest, SolveGivesTheLocalOutputForEveryDataset) {
   std::vector<fs::path> files;
-  for (const fs::path& folder : {kDatasets, kDatasets / "real"}) {
+  for (const fs::path& folder :
+       {kDatasets, kDatasets / "real", kDatasets / "frame"}) {
     for (const auto& entry : fs::directory_iterator(folder)) {
       if (entry.path().extension() == ".csv") files.push_back(entry.path());
     }
@@ -298,15 +299,22 @@ TEST_F(CliServerTest, SolveGivesTheLocalOutputForEveryDataset) {
 }
 
 TEST_F(CliServerTest, BadInputGivesTheLocalOutput) {
-  for (const auto& entry : fs::directory_iterator(kDatasets / "bad")) {
-    if (entry.path().extension() != ".csv") continue;
+  std::vector<fs::path> files;
+  for (const fs::path& folder :
+       {kDatasets / "bad", kDatasets / "frame" / "bad"}) {
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      files.push_back(entry.path());
+    }
+  }
+  for (const fs::path& csv : files) {
+    if (csv.extension() != ".csv") continue;
     const std::string args =
-        "solve --quiet --format json '" + entry.path().string() + "'";
+        "solve --quiet --format json '" + csv.string() + "'";
     const CliRun local = Tcpcal(args);
     const CliRun remote = Tcpcal(args + Server());
-    EXPECT_EQ(remote.code, local.code) << entry.path() << "\n" << remote.err;
-    EXPECT_EQ(remote.out, local.out) << entry.path();
-    EXPECT_EQ(remote.err, local.err) << entry.path();
+    EXPECT_EQ(remote.code, local.code) << csv << "\n" << remote.err;
+    EXPECT_EQ(remote.out, local.out) << csv;
+    EXPECT_EQ(remote.err, local.err) << csv;
   }
 }
 
@@ -364,6 +372,38 @@ TEST_F(CliServerTest, SaveThenToolsListShowHistoryDelete) {
   EXPECT_EQ(history.records(0).revision(), 1);
   EXPECT_EQ(history.records(2).kind(), v1::RECORD_KIND_DELETION);
   EXPECT_EQ(history.records(2).note(), "retired");
+}
+
+// --save keeps the tool frame with the record, and the next save's drift
+// says how far the orientation turned beside the TCP's move.
+TEST_F(CliServerTest, SaveKeepsTheToolFrameAndItsDrift) {
+  const std::string csv =
+      (kDatasets / "frame" / "kuka_abc_2point.csv").string();
+  CliRun run = Tcpcal("solve --save '" + csv + "'" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  run = Tcpcal("solve --save '" + csv + "'" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.err.find("saved revision 2, drift 0.000 mm, 0.0 sigma from "
+                         "revision 1, turned 0.000 deg (0.0 sigma)"),
+            std::string::npos)
+      << run.err;
+  run = Tcpcal("tools show --format json kr1 gun" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  v1::ToolRecord record;
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(run.out, &record).ok())
+      << run.out;
+  ASSERT_TRUE(record.has_tool_frame()) << run.out;
+  EXPECT_EQ(record.tool_frame().status(), v1::STATUS_OK);
+  EXPECT_NEAR(record.tool_frame().kuka_abc().a(), -86.05, 0.01);
+  EXPECT_EQ(record.tool_frame().rotation_covariance_size(), 9);
+  ASSERT_TRUE(record.drift().has_rotation());
+  EXPECT_NEAR(record.drift().rotation().angle_deg(), 0.0, 1e-9);
+  run = Tcpcal("tools show kr1 gun" + Server());
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.out.find("frame      -86.0513 -35.0243 153.8869 deg"),
+            std::string::npos)
+      << run.out;
 }
 
 // --request-id: the same run again saves nothing new and reports the
