@@ -19,10 +19,11 @@ constexpr char kVersion[] = "tcpcal 0.1.0";
 
 constexpr char kExitStatus[] =
     "exit status: 0 every problem OK (and with --save every result saved), 1 "
-    "some problem not OK (underdetermined, invalid input, failed) or some "
-    "result not saved (over --max-rms or --max-residual), 2 bad usage or a "
-    "file refused as a whole, 3 the server could not be reached, failed the "
-    "call, or its tool library failed a save.";
+    "some problem not OK (underdetermined, invalid input, failed, or its tool "
+    "frame not determined) or some result not saved (over --max-rms or "
+    "--max-residual), 2 bad usage or a file refused as a whole, 3 the server "
+    "could not be reached, failed the call, or its tool library failed a "
+    "save.";
 
 constexpr char kLibraryExitStatus[] =
     "exit status: 0 done, 1 no such %s or one the server refuses, 2 bad usage "
@@ -33,6 +34,27 @@ std::string Format(const char* pattern, const std::string& what) {
   std::string out = pattern;
   const size_t at = out.find("%s");
   return at == std::string::npos ? out : out.replace(at, 2, what);
+}
+
+// --cad-frame X,Y,Z,A,B,C[,SIGMA_MM,SIGMA_DEG] (both sigmas or neither,
+// each >= 0).
+flags::Setter FrameSetter(std::vector<double>* frame) {
+  const flags::NumberList list{Range(), 6, 8,
+                               "X,Y,Z,A,B,C or X,Y,Z,A,B,C,SIGMA_MM,SIGMA_DEG"};
+  return [list, frame](const std::string& text, std::string* why) {
+    std::vector<double> numbers;
+    if (!flags::ParseNumberList(text, list, &numbers, why)) return false;
+    if (numbers.size() == 7) {
+      *why = "give both SIGMA_MM and SIGMA_DEG, or neither";
+      return false;
+    }
+    if (numbers.size() == 8 && (numbers[6] < 0.0 || numbers[7] < 0.0)) {
+      *why = "SIGMA_MM and SIGMA_DEG must be >= 0";
+      return false;
+    }
+    *frame = std::move(numbers);
+    return true;
+  };
 }
 
 // --pin X,Y,Z, and with_sigma --reference-tcp, --cad-tcp X,Y,Z[,SIGMA]
@@ -166,7 +188,8 @@ CommandLine::CommandLine()
   SolveFlags& s = solve_;
   solve
       ->add_option("FILE", s.files,
-                   "approach logs (CSV); none with --cad-tcp alone")
+                   "approach logs (CSV); none with --cad-tcp or --cad-frame "
+                   "alone")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   const std::string method =
       "method (default: multi-approach, several approaches of one pin per "
@@ -187,6 +210,14 @@ CommandLine::CommandLine()
                   "poses are not used; with SIGMA (mm per axis) it is a prior "
                   "for the solve",
                   "X,Y,Z[,SIGMA]", "")
+      ->group(method);
+  flags::AddValue(solve, "--cad-frame", FrameSetter(&s.cad_frame),
+                  "a CAD tool frame: the TCP (mm) and the rotation flange -> "
+                  "tool as KUKA A,B,C (degrees); the orientation counterpart "
+                  "of --cad-tcp. Without the sigmas it is taken as given and "
+                  "the poses are not used; with them (mm and degrees per "
+                  "axis) it is a prior for the solve",
+                  "X,Y,Z,A,B,C[,SIGMA_MM,SIGMA_DEG]", "")
       ->group(method);
   AddText(solve, "--robot", &s.robot,
           "the robot's name, for a problem without FILE (--cad-tcp alone) or "
@@ -256,9 +287,25 @@ CommandLine::CommandLine()
       solve, "--formulation", &s.formulation,
       {{"pivot", Formulation::kPivot}, {"pairwise", Formulation::kPairwise}},
       "pivot: the TCP and one pin per group; pairwise: the paper's "
-      "(A_j - A_i) r = 0 over pose pairs")
+      "(A_j - A_i) r = 0 over pose pairs (it takes no orientation rows)")
       ->default_str("pivot")
       ->group(estimation);
+
+  const std::string frame =
+      "tool frame (logs with orientation rows, datasets/FORMAT.md \"Tool "
+      "orientation\")";
+  AddNumber(solve, "--jog-sigma", &s.jog_sigma_mm, Range::Above(0),
+            "positioning noise of jog rows per axis, the robot's "
+            "repeatability, mm")
+      ->type_name("MM")
+      ->default_str("0.03")
+      ->group(frame);
+  AddSwitch(solve, "--free-spin", &s.free_spin,
+            "the tool is 5D on purpose (a torch, a nozzle): with one taught "
+            "axis the spin about it is the convention's (the rotation "
+            "closest to the flange's) and the frame is OK rather than "
+            "UNDERDETERMINED; the free axis is still named")
+      ->group(frame);
 
   const std::string server = "server (default: solve here, in this process)";
   AddServer(solve, &s.server,
@@ -458,7 +505,12 @@ std::optional<int> CommandLine::Parse(const std::vector<std::string>& args,
 
 std::optional<std::string> CommandLine::CheckSolve() const {
   const SolveFlags& s = solve_;
-  if (s.files.empty() && s.cad_tcp.empty()) return "no FILE given";
+  if (!s.cad_tcp.empty() && !s.cad_frame.empty()) {
+    return "--cad-tcp and --cad-frame both give the CAD TCP; give one";
+  }
+  if (s.files.empty() && s.cad_tcp.empty() && s.cad_frame.empty()) {
+    return "no FILE given";
+  }
   if (s.save && s.server.empty()) {
     return "--save stores in the tool library of a server: give --server";
   }

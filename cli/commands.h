@@ -59,6 +59,11 @@ struct SolveFlags {
   std::vector<double> reference_tcp;
   std::vector<double> pin;
   std::vector<double> cad_tcp;
+  // The CAD tool frame X,Y,Z,A,B,C (mm, KUKA degrees) and optionally
+  // SIGMA_MM,SIGMA_DEG; empty when not given.
+  std::vector<double> cad_frame;
+  // The tool is 5D on purpose: one taught axis, the spin the convention's.
+  bool free_spin = false;
   std::string robot;
   std::string tool;
   // Joint-angle logs: the model file or its name in the server's library,
@@ -71,6 +76,8 @@ struct SolveFlags {
   double loss_scale_mm = 0.0;
   double sigma_mm = 0.0;
   double outlier_threshold_sigma = 0.0;
+  // Positioning noise of jog rows, mm; 0: the engine's default (0.03).
+  double jog_sigma_mm = 0.0;
   Formulation formulation = Formulation::kDefault;
   bool json = false;
   int threads = 0;

@@ -1,6 +1,7 @@
 #include "cli/output.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -101,6 +102,55 @@ std::string OutlierLine(const v1::Result& r) {
   return absl::StrCat("  outlier poses (", n, "): ", list, "\n");
 }
 
+// The tool frames of the results that have one, as a second table: the
+// rotation as KUKA A, B, C and its standard deviations about the tool's
+// axes ("free" about an unobservable one).
+std::string FrameTable(const v1::BatchResponse& response) {
+  using Align = cli::TextTable::Align;
+  using cli::Fixed;
+  cli::TextTable table;
+  table.AddColumn("robot", Align::kLeft);
+  table.AddColumn("tool", Align::kLeft);
+  table.AddColumn("frame", Align::kLeft);
+  for (const char* header : {"A [deg]", "B [deg]", "C [deg]", "sd rx [deg]",
+                             "sd ry [deg]", "sd rz [deg]"}) {
+    table.AddColumn(header, Align::kRight);
+  }
+  bool any = false;
+  for (const v1::Result& r : response.results()) {
+    if (!r.has_tool_frame()) continue;
+    any = true;
+    const v1::ToolFrame& f = r.tool_frame();
+    std::vector<std::string> row = {r.robot(), r.tool(),
+                                    StatusName(f.status())};
+    if (!f.has_rotation()) {
+      row.insert(row.end(), {"-", "-", "-", "-", "-", "-"});
+      table.AddRow(std::move(row));
+      continue;
+    }
+    row.insert(row.end(),
+               {Fixed(f.kuka_abc().a(), 4), Fixed(f.kuka_abc().b(), 4),
+                Fixed(f.kuka_abc().c(), 4)});
+    for (int k = 0; k < 3; ++k) {
+      bool free = false;
+      for (const v1::Vector3& u : f.unobservable_rotation_axes()) {
+        const double c[3] = {u.x(), u.y(), u.z()};
+        free |= std::abs(c[k]) > 0.999;
+      }
+      row.push_back(free ? "free"
+                    : f.rotation_stddev_deg_size() == 3
+                        ? Fixed(f.rotation_stddev_deg(k), 4)
+                        : "-");
+    }
+    table.AddRow(std::move(row));
+  }
+  if (!any) return "";
+  return "\n" + table.Render() +
+         "(frame: the rotation flange -> tool as KUKA A, B, C; sd rx, ry, rz: "
+         "standard\ndeviation of the rotation about the tool's x, y, z axes; "
+         "free: not determined,\nfixed by the convention)\n";
+}
+
 }  // namespace
 
 std::string ToTable(const v1::BatchResponse& response) {
@@ -139,18 +189,33 @@ std::string ToTable(const v1::BatchResponse& response) {
       "(sd: standard deviation from the covariance; rms, max: RMS and largest "
       "3D tip\nmiss over the inlier poses; outliers: poses flagged as "
       "outliers)\n";
+  out += FrameTable(response);
   for (const v1::Result& r : response.results()) {
     const std::string who = r.robot().empty() && r.tool().empty()
                                 ? r.source()
                                 : absl::StrCat(r.robot(), "/", r.tool());
+    const bool say_frame =
+        r.has_tool_frame() &&
+        (r.tool_frame().status() != v1::STATUS_OK ||
+         r.tool_frame().unobservable_rotation_axes_size() > 0);
     const bool say_message = r.status() != v1::STATUS_OK ||
                              r.warnings_size() > 0 || r.outliers_size() > 0 ||
-                             r.group_estimates_size() > 0;
+                             r.group_estimates_size() > 0 || say_frame;
     if (!say_message) continue;
     absl::StrAppendFormat(&out, "\n%s: %s: %s\n", who, StatusName(r.status()),
                           r.message());
     for (const std::string& w : r.warnings()) {
       absl::StrAppendFormat(&out, "  warning: %s\n", w);
+    }
+    if (say_frame) {
+      absl::StrAppendFormat(&out, "  tool frame: %s: %s\n",
+                            StatusName(r.tool_frame().status()),
+                            r.tool_frame().message());
+      for (const v1::Vector3& u : r.tool_frame().unobservable_rotation_axes()) {
+        absl::StrAppend(&out, "  rotation not determined about (",
+                        Fixed(u.x(), 4), ", ", Fixed(u.y(), 4), ", ",
+                        Fixed(u.z(), 4), ") (tool frame)\n");
+      }
     }
     if (r.outliers_size() > 0) out += OutlierLine(r);
     if (r.group_estimates_size() > 0) {

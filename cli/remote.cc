@@ -252,6 +252,10 @@ int RunSolve(const SolveFlags& flags, std::ostream& out, std::ostream& err) {
     err << "tcpcal solve: note: --cad-tcp without SIGMA is taken as given; "
            "the poses of the logs are not used\n";
   }
+  if (flags.cad_frame.size() == 6 && !flags.files.empty()) {
+    err << "tcpcal solve: note: --cad-frame without the sigmas is taken as "
+           "given; the poses of the logs are not used\n";
+  }
   const SolveInput input = ReadProblems(flags, err);
   if (!flags.request_id.empty()) {
     // A request id names one save of a tool: two problems of one tool
