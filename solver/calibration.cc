@@ -22,29 +22,42 @@
 #include "solver/internal/robust_fit.h"
 #include "solver/internal/summarise.h"
 #include "solver/internal/validation.h"
+#include "solver/limits.h"
 
 namespace tcpcal {
 
 bool SolveOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* message) {
+  auto fail = [error](const std::string& message) {
     *error = message;
     return false;
   };
-  if (!(loss_scale_mm >= 0.0) || !std::isfinite(loss_scale_mm)) {
-    return fail("loss_scale_mm must be a finite number >= 0 (0: from data)");
+  // 0, or within [low, high] (solver/limits.h); false for NaN.
+  auto zero_or_within = [](double v, double low, double high) {
+    return v == 0.0 || (v >= low && v <= high);
+  };
+  if (!zero_or_within(loss_scale_mm, kMinLossScaleMm, kMaxLossScaleMm)) {
+    return fail(internal::Printf(
+        "loss_scale_mm must be 0 (from the data) or within [%g, %g] mm",
+        kMinLossScaleMm, kMaxLossScaleMm));
   }
-  if (!(sigma_mm >= 0.0) || !std::isfinite(sigma_mm)) {
-    return fail("sigma_mm must be a finite number >= 0 (0: estimated)");
+  if (!zero_or_within(sigma_mm, kMinSigmaMm, kMaxSigmaMm)) {
+    return fail(
+        internal::Printf("sigma_mm must be 0 (estimated) or within [%g, %g] mm",
+                         kMinSigmaMm, kMaxSigmaMm));
   }
-  if (!(outlier_threshold_sigma > 0.0)) {
-    return fail("outlier_threshold_sigma must be > 0");
+  if (!(outlier_threshold_sigma >= kMinOutlierThresholdSigma &&
+        outlier_threshold_sigma <= kMaxOutlierThresholdSigma)) {
+    return fail(
+        internal::Printf("outlier_threshold_sigma must be within [%g, %g]",
+                         kMinOutlierThresholdSigma, kMaxOutlierThresholdSigma));
   }
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) {
     return fail("rank_tolerance must be in (0, 1)");
   }
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
-  if (!(max_solver_time_s >= 0.0))
-    return fail("max_solver_time_s must be >= 0");
+  if (!(max_solver_time_s >= 0.0) || !std::isfinite(max_solver_time_s)) {
+    return fail("max_solver_time_s must be a finite number >= 0");
+  }
   return true;
 }
 

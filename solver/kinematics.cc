@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <string>
 
+#include "solver/limits.h"
+
 namespace tcpcal {
 namespace {
 
@@ -34,12 +36,25 @@ bool MotionIsValid(const RigidMotion& m, std::string* what) {
     *what = "is not finite";
     return false;
   }
+  if (!(m.translation_mm.cwiseAbs().maxCoeff() <= kMaxWorldCoordinateMm)) {
+    *what =
+        Format("translation (%.6g, %.6g, %.6g) mm", m.translation_mm.x(),
+               m.translation_mm.y(), m.translation_mm.z()) +
+        Format(" is beyond +-%.6g mm per coordinate", kMaxWorldCoordinateMm);
+    return false;
+  }
+  // Entries beyond 1 could overflow R^T R into a NaN that passes the
+  // comparisons below.
+  if (!(m.rotation.cwiseAbs().maxCoeff() <= 1.0 + kUnitTolerance)) {
+    *what = "rotation is not a rotation matrix";
+    return false;
+  }
   const double orthonormal =
       (m.rotation.transpose() * m.rotation - Eigen::Matrix3d::Identity())
           .cwiseAbs()
           .maxCoeff();
-  if (orthonormal > kUnitTolerance ||
-      std::abs(m.rotation.determinant() - 1.0) > kUnitTolerance) {
+  if (!(orthonormal <= kUnitTolerance) ||
+      !(std::abs(m.rotation.determinant() - 1.0) <= kUnitTolerance)) {
     *what = "rotation is not a rotation matrix";
     return false;
   }
@@ -75,12 +90,20 @@ bool KinematicChain::IsValid(std::string* error) const {
       *error = label + ": parent_from_joint " + what;
       return false;
     }
-    if (!j.axis.allFinite() || std::abs(j.axis.norm() - 1.0) > kUnitTolerance) {
+    if (!j.axis.allFinite() ||
+        !(std::abs(j.axis.norm() - 1.0) <= kUnitTolerance)) {
       *error = label + ": axis is not a unit vector";
       return false;
     }
     if (!std::isfinite(j.offset_rad)) {
       *error = label + ": offset is not finite";
+      return false;
+    }
+    if (!WithinLimit(j.offset_rad, kMaxAngleRad)) {
+      *error = label + Format(
+                           ": offset %.6g rad is beyond +-%.0f rad (%.0f "
+                           "turns)",
+                           j.offset_rad, kMaxAngleRad, kMaxAngleTurns);
       return false;
     }
     if (j.has_limits &&
@@ -144,6 +167,19 @@ bool ModelJointValues(const KinematicChain& chain, const double* logged,
     model[c.joint] += c.factor * logged[c.source];
   }
   for (int i = 0; i < n; ++i) {
+    // Beyond it a value keeps too few digits of its fraction of a turn for
+    // sin and cos to mean anything (solver/limits.h); NaN fails too.
+    if (!WithinLimit(model[i], kMaxAngleRad)) {
+      if (error != nullptr) {
+        error->joint = i;
+        error->message = Format("%.6g rad", model[i]) +
+                         (model[i] != logged[i] ? " after couplings" : "") +
+                         Format(" is beyond +-%.0f rad (%.0f turns) for ",
+                                kMaxAngleRad, kMaxAngleTurns) +
+                         JointLabel(chain, i);
+      }
+      return false;
+    }
     const KinematicJoint& j = chain.joints[i];
     if (!j.has_limits) continue;
     if (model[i] < j.lower_rad - kLimitSlackRad ||

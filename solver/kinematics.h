@@ -59,9 +59,10 @@ struct KinematicChain {
   std::vector<KinematicCoupling> couplings;
 
   // Structural checks, false with *error naming the joint: at least one
-  // joint; finite numbers; orthonormal rotations (det +1, 1e-9); unit axes
-  // (1e-9); lower <= upper; coupling indices within the chain and not a
-  // joint coupled to itself.
+  // joint; finite numbers; translations within kMaxWorldCoordinateMm and
+  // offsets within kMaxAngleRad (solver/limits.h); orthonormal rotations
+  // (det +1, 1e-9); unit axes (1e-9); lower <= upper; coupling indices
+  // within the chain and not a joint coupled to itself.
   bool IsValid(std::string* error) const;
 };
 
@@ -74,7 +75,8 @@ struct JointValueError {
 
 // Logged joint values -> model joint values (couplings applied), with the
 // checks of the input: the count matches the chain, every value is finite,
-// every model value is within its joint's limits (1e-9 rad slack for the
+// every model value is within kMaxAngleRad (solver/limits.h) and within its
+// joint's limits (1e-9 rad slack for the
 // rounding of a unit conversion). On failure returns false and fills *error
 // (if given); *model is then unspecified. logged and model must not alias.
 bool ModelJointValues(const KinematicChain& chain, const double* logged,

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "solver/limits.h"
+
 namespace tcpcal {
 namespace {
 
@@ -23,6 +25,26 @@ bool AllFinite(std::initializer_list<double> values, std::string* error) {
       *error = "orientation is not a finite number";
       return false;
     }
+  }
+  return true;
+}
+
+// Euler angles named by names (e.g. "abc"): finite and within kMaxAngleDeg.
+bool EulerAnglesUsable(const char* names, std::initializer_list<double> deg,
+                       std::string* error) {
+  if (!AllFinite(deg, error)) return false;
+  int k = 0;
+  for (double angle : deg) {
+    if (!WithinLimit(angle, kMaxAngleDeg)) {
+      char buffer[160];
+      std::snprintf(buffer, sizeof(buffer),
+                    "%c = %.6g deg is beyond +-%.0f deg (%.0f turns): not an "
+                    "angle a controller logs",
+                    names[k], angle, kMaxAngleDeg, kMaxAngleTurns);
+      *error = buffer;
+      return false;
+    }
+    ++k;
   }
   return true;
 }
@@ -45,7 +67,7 @@ bool RotationFromQuaternion(double w, double x, double y, double z,
     *error = "quaternion norm 0: not a rotation";
     return false;
   }
-  if (std::abs(norm - 1.0) > kQuaternionNormTolerance) {
+  if (!(std::abs(norm - 1.0) <= kQuaternionNormTolerance)) {
     *error = Format("quaternion norm %.6g, expected 1", norm) +
              Format(" (within %g)", kQuaternionNormTolerance);
     return false;
@@ -56,14 +78,14 @@ bool RotationFromQuaternion(double w, double x, double y, double z,
 
 bool RotationFromKukaAbc(double a_deg, double b_deg, double c_deg,
                          Eigen::Matrix3d* rotation, std::string* error) {
-  if (!AllFinite({a_deg, b_deg, c_deg}, error)) return false;
+  if (!EulerAnglesUsable("abc", {a_deg, b_deg, c_deg}, error)) return false;
   *rotation = EulerZyxDeg(a_deg, b_deg, c_deg);
   return true;
 }
 
 bool RotationFromFanucWpr(double w_deg, double p_deg, double r_deg,
                           Eigen::Matrix3d* rotation, std::string* error) {
-  if (!AllFinite({w_deg, p_deg, r_deg}, error)) return false;
+  if (!EulerAnglesUsable("wpr", {w_deg, p_deg, r_deg}, error)) return false;
   *rotation = EulerZyxDeg(r_deg, p_deg, w_deg);
   return true;
 }
@@ -71,7 +93,18 @@ bool RotationFromFanucWpr(double w_deg, double p_deg, double r_deg,
 bool RotationFromRotationVector(double rx, double ry, double rz,
                                 Eigen::Matrix3d* rotation, std::string* error) {
   if (!AllFinite({rx, ry, rz}, error)) return false;
+  // Beyond the bound sin and cos are noise, and at 1e241 rad the norm
+  // overflowed into a NaN rotation.
   const Eigen::Vector3d v(rx, ry, rz);
+  // stableNorm: 1e241 rad would make the plain norm infinite.
+  const double norm = v.stableNorm();
+  if (!(norm <= kMaxAngleRad)) {
+    *error =
+        Format("rotation vector angle %.6g rad", norm) +
+        Format(" is beyond %.0f rad", kMaxAngleRad) +
+        Format(" (%.0f turns): not an angle a controller logs", kMaxAngleTurns);
+    return false;
+  }
   const double angle = v.norm();
   *rotation = angle == 0.0
                   ? Eigen::Matrix3d::Identity()
@@ -92,8 +125,10 @@ bool RotationFromMatrix(const double row_major[9], Eigen::Matrix3d* rotation,
   const double orthonormality_error =
       (m.transpose() * m - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   const double det = m.determinant();
-  if (orthonormality_error > kRotationMatrixTolerance ||
-      std::abs(det - 1.0) > kRotationMatrixTolerance) {
+  // Negated comparisons: entries beyond ~1e154 overflow R^T R into a NaN,
+  // which fails every comparison.
+  if (!(orthonormality_error <= kRotationMatrixTolerance) ||
+      !(std::abs(det - 1.0) <= kRotationMatrixTolerance)) {
     *error = Format("not a rotation matrix (determinant %.6g", det) +
              Format(", max |R^T R - I| %.3g", orthonormality_error) +
              Format("; tolerance %g)", kRotationMatrixTolerance);

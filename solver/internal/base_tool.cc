@@ -1,6 +1,7 @@
 #include "solver/internal/base_tool.h"
 
 #include "solver/internal/validation.h"
+#include "solver/limits.h"
 
 namespace tcpcal::internal {
 
@@ -10,11 +11,13 @@ bool TakeReferenceTool(const Problem& problem, ModelData* data,
     *error = "the base-tool method needs the reference tool's TCP";
     return false;
   }
-  if (!problem.reference_tcp->tcp_in_flange.allFinite()) {
-    *error = "the reference TCP is not finite";
+  if (!ValidateVector(problem.reference_tcp->tcp_in_flange, kMaxTcpCoordinateMm,
+                      error)) {
+    *error = "the reference TCP " + *error;
     return false;
   }
-  if (!ValidateCovariance(problem.reference_tcp->covariance_mm2, true, error)) {
+  if (!ValidateCovariance(problem.reference_tcp->covariance_mm2,
+                          CovarianceUse::kPropagated, error)) {
     *error = "the reference TCP's covariance " + *error;
     return false;
   }

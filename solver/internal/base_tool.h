@@ -64,8 +64,8 @@ struct ReferencePoseResidual {
 };
 
 // Takes the reference TCP of a base-tool problem into *data. Returns false
-// with *error when it is missing, not finite, or its covariance is neither
-// zero nor symmetric positive definite.
+// with *error when it is missing, not finite or beyond kMaxTcpCoordinateMm,
+// or its covariance is not symmetric positive semi-definite (zero: exact).
 bool TakeReferenceTool(const Problem& problem, ModelData* data,
                        std::string* error);
 

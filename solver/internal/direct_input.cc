@@ -3,11 +3,13 @@
 #include <ceres/problem.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
 #include <vector>
 
 #include "solver/internal/validation.h"
+#include "solver/limits.h"
 
 namespace tcpcal::internal {
 
@@ -17,11 +19,13 @@ void SolveDirectCad(const Problem& problem, SolveResult* result) {
     return;
   }
   std::string error;
-  if (!problem.cad_tcp->tcp_in_flange.allFinite()) {
-    Refuse("the CAD TCP is not finite", result);
+  if (!ValidateVector(problem.cad_tcp->tcp_in_flange, kMaxTcpCoordinateMm,
+                      &error)) {
+    Refuse("the CAD TCP " + error, result);
     return;
   }
-  if (!ValidateCovariance(problem.cad_tcp->covariance_mm2, true, &error)) {
+  if (!ValidateCovariance(problem.cad_tcp->covariance_mm2,
+                          CovarianceUse::kPropagated, &error)) {
     Refuse("the CAD TCP's covariance " + error, result);
     return;
   }
@@ -38,10 +42,14 @@ void SolveDirectCad(const Problem& problem, SolveResult* result) {
 
 bool TakeMeasuredPin(const Problem& problem, ModelData* data,
                      std::string* error) {
-  if (!problem.pin_in_world || !problem.pin_in_world->allFinite()) {
+  if (!problem.pin_in_world) {
     *error =
         "the direct (measured pin) method needs the pin's measured "
         "world position";
+    return false;
+  }
+  if (!ValidateVector(*problem.pin_in_world, kMaxWorldCoordinateMm, error)) {
+    *error = "the measured pin " + *error;
     return false;
   }
   data->known_pin_in_world = *problem.pin_in_world;
@@ -53,10 +61,23 @@ bool TakeCadPrior(const Problem& problem, ModelData* data, std::string* error) {
     return true;  // No prior: a CAD TCP without uncertainty is not one.
   }
   std::string why;
-  if (!problem.cad_tcp->tcp_in_flange.allFinite() ||
-      !ValidateCovariance(problem.cad_tcp->covariance_mm2, false, &why)) {
-    *error = "the CAD TCP prior " +
-             (why.empty() ? std::string("is not finite") : why);
+  if (!ValidateVector(problem.cad_tcp->tcp_in_flange, kMaxTcpCoordinateMm,
+                      &why) ||
+      !ValidateCovariance(problem.cad_tcp->covariance_mm2,
+                          CovarianceUse::kInverted, &why)) {
+    *error = "the CAD TCP prior " + why;
+    return false;
+  }
+  // Its inverse is the prior's information: a variance below 1 nm^2 would
+  // make it overflow against the touches' (solver/limits.h).
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  eigen.compute(problem.cad_tcp->covariance_mm2, Eigen::EigenvaluesOnly);
+  const double smallest = eigen.eigenvalues().minCoeff();
+  if (!(smallest >= kMinSigmaMm * kMinSigmaMm)) {
+    *error = Printf(
+        "the CAD TCP prior's covariance has a variance of %.6g mm^2, below "
+        "%.6g mm^2 (a standard deviation of %g mm)",
+        smallest, kMinSigmaMm * kMinSigmaMm, kMinSigmaMm);
     return false;
   }
   data->prior_tcp = problem.cad_tcp->tcp_in_flange;

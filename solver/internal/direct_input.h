@@ -107,13 +107,14 @@ struct TcpPriorResidual {
 void SolveDirectCad(const Problem& problem, SolveResult* result);
 
 // Method::kDirectMeasured: takes the measured pin into *data. Returns false
-// with *error when it is missing or not finite.
+// with *error when it is missing, not finite or beyond kMaxWorldCoordinateMm.
 bool TakeMeasuredPin(const Problem& problem, ModelData* data,
                      std::string* error);
 
 // A CAD TCP with a non-zero covariance: takes it into *data as a prior
 // (nothing to take without one). Returns false with *error when it is not
-// finite or its covariance is not symmetric positive definite.
+// finite or beyond kMaxTcpCoordinateMm, or its covariance is not symmetric
+// positive definite with every variance at least kMinSigmaMm^2.
 bool TakeCadPrior(const Problem& problem, ModelData* data, std::string* error);
 
 // The touch noise that weighs the prior when no sigma is given: the RMS
