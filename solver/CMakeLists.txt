@@ -23,6 +23,7 @@ add_library(tcpcal_solver
   internal/refine.cc
   internal/summarise.cc
   internal/repetitions.cc
+  internal/result_guard.cc
   # Shared pieces.
   internal/statistics.cc
   internal/validation.cc

@@ -8,6 +8,7 @@
 //   internal/base_tool.h       reference rows R_j t_ref + p_j - q_g
 //   internal/direct_input.h    CAD TCP (given, or a prior), measured pin
 //   internal/repetitions.h     each group alone
+//   internal/result_guard.h    the last guard: no number that is not finite
 #include "solver/calibration.h"
 
 #include <cmath>
@@ -19,6 +20,7 @@
 #include "solver/internal/observability.h"
 #include "solver/internal/refine.h"
 #include "solver/internal/repetitions.h"
+#include "solver/internal/result_guard.h"
 #include "solver/internal/robust_fit.h"
 #include "solver/internal/summarise.h"
 #include "solver/internal/validation.h"
@@ -61,36 +63,49 @@ bool SolveOptions::IsValid(std::string* error) const {
   return true;
 }
 
+namespace {
+
+// The stages in order, into *result.
+void RunStages(const Problem& problem, const SolveOptions& options,
+               SolveResult* result) {
+  std::string error;
+  if (!options.IsValid(&error)) {
+    internal::Refuse("invalid options: " + error, result);
+    return;
+  }
+  if (problem.method == Method::kDirectCad) {
+    internal::SolveDirectCad(problem, result);
+    return;
+  }
+  // Each stage returns false when it has given the result its final status
+  // (invalid input, underdetermined, failed).
+  internal::FitState fit;
+  if (!internal::PrepareFit(problem, options, &fit, result) ||
+      !internal::CheckObservability(options, &fit, result) ||
+      !internal::InitialGuess(options, &fit, result)) {
+    return;
+  }
+  // With no loss the closed form is the answer; otherwise the robust fit
+  // and the Ceres refinement from it.
+  if (options.loss != LossType::kNone) {
+    internal::RobustFit(options, &fit, result);
+    if (!internal::Refine(options, &fit, result)) return;
+  }
+  if (!internal::Summarise(options, &fit, result)) return;
+  internal::SolveGroupsAlone(options, fit, result);
+}
+
+}  // namespace
+
 SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   SolveResult result;
   result.method = problem.method;
   result.formulation = options.formulation;
   result.loss = options.loss;
-  std::string error;
-  if (!options.IsValid(&error)) {
-    internal::Refuse("invalid options: " + error, &result);
-    return result;
-  }
-  if (problem.method == Method::kDirectCad) {
-    internal::SolveDirectCad(problem, &result);
-    return result;
-  }
-  // Each stage returns false when it has given the result its final status
-  // (invalid input, underdetermined, failed).
-  internal::FitState fit;
-  if (!internal::PrepareFit(problem, options, &fit, &result) ||
-      !internal::CheckObservability(options, &fit, &result) ||
-      !internal::InitialGuess(options, &fit, &result)) {
-    return result;
-  }
-  // With no loss the closed form is the answer; otherwise the robust fit
-  // and the Ceres refinement from it.
-  if (options.loss != LossType::kNone) {
-    internal::RobustFit(options, &fit, &result);
-    if (!internal::Refine(options, &fit, &result)) return result;
-  }
-  if (!internal::Summarise(options, &fit, &result)) return result;
-  internal::SolveGroupsAlone(options, fit, &result);
+  RunStages(problem, options, &result);
+  // The last guard: never a number that is not finite, least of all in an
+  // OK answer (internal/result_guard.h).
+  internal::GuardFinite(&result);
   return result;
 }
 

@@ -5,12 +5,15 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "solver/internal/direct_input.h"
 #include "solver/internal/robust_fit.h"
+#include "solver/internal/validation.h"
 
 namespace tcpcal::internal {
 namespace {
@@ -27,11 +30,61 @@ class CancelCallback : public ceres::IterationCallback {
   const std::atomic<bool>* cancel_;
 };
 
+bool Finite(const Estimate& estimate) {
+  if (!estimate.tcp_in_flange.allFinite()) return false;
+  for (const Eigen::Vector3d& pin : estimate.pins_in_world) {
+    if (!pin.allFinite()) return false;
+  }
+  return true;
+}
+
+// What Ceres' residual blocks need to evaluate without tripping a CHECK
+// (Ceres 2.1, corrector.cc: |r|^2 >= 0, and rho'(s) > 0 wherever
+// rho''(s) > 0): a finite start, every term's |r|^2 finite (an infinite s
+// against an infinite scale^2 is NaN in every loss), and the loss scale^2
+// finite and normal (a scale^2 that underflows to 0 makes Tukey's s / a^2
+// NaN at s = 0). Within solver/limits.h this always holds; false with
+// *error when it does not, so that the solve fails instead of the process.
+bool CeresCanEvaluate(const SolveOptions& options, const FitState& fit,
+                      std::string* error) {
+  const Model& model = *fit.model;
+  const double scale =
+      LossScale(options, fit.sigma_hat) * model.TermScaleRatio();
+  if (!(std::isfinite(scale * scale) &&
+        scale * scale >= std::numeric_limits<double>::min())) {
+    *error = Printf(
+        "numerical failure before the refinement: the loss scale %.6g mm "
+        "squared is not a normal number",
+        scale);
+    return false;
+  }
+  if (!Finite(fit.estimate)) {
+    *error =
+        "numerical failure before the refinement: the robust fit's estimate "
+        "is not finite";
+    return false;
+  }
+  std::vector<double> norms;
+  model.TermNorms(fit.estimate.tcp_in_flange, fit.norms, &norms);
+  for (size_t k = 0; k < norms.size(); ++k) {
+    if (fit.excluded_terms[k]) continue;
+    if (!std::isfinite(norms[k] * norms[k])) {
+      *error = Printf(
+          "numerical failure before the refinement: residual term %zu's "
+          "squared norm (%.6g mm)^2 is not finite",
+          k, norms[k]);
+      return false;
+    }
+  }
+  return true;
+}
+
 // Solves the Ceres problem from fit->estimate and moves it to the answer.
 // Returns false with *error, leaving the estimate, when Ceres fails or is
 // cancelled.
 bool SolveWithCeres(const SolveOptions& options, FitState* fit, int* iterations,
                     std::string* error) {
+  if (!CeresCanEvaluate(options, *fit, error)) return false;
   const Model& model = *fit->model;
   Estimate* estimate = &fit->estimate;
   const ModelData& data = model.data();
@@ -85,10 +138,18 @@ bool SolveWithCeres(const SolveOptions& options, FitState* fit, int* iterations,
     *error = "the Ceres refinement failed: " + summary.message;
     return false;
   }
-  estimate->tcp_in_flange = Eigen::Vector3d(t[0], t[1], t[2]);
+  Estimate solved;
+  solved.tcp_in_flange = Eigen::Vector3d(t[0], t[1], t[2]);
+  solved.pins_in_world.resize(data.pin_count);
   for (int g = 0; g < data.pin_count; ++g) {
-    estimate->pins_in_world[g] = Eigen::Vector3d(q[g][0], q[g][1], q[g][2]);
+    solved.pins_in_world[g] = Eigen::Vector3d(q[g][0], q[g][1], q[g][2]);
   }
+  if (!Finite(solved)) {
+    *error = "the Ceres refinement ended at a point that is not finite: " +
+             summary.message;
+    return false;
+  }
+  *estimate = std::move(solved);
   return true;
 }
 
