@@ -8,5 +8,5 @@ add_library(tcpcal::engine ALIAS tcpcal_engine)
 target_include_directories(tcpcal_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tcpcal_engine
   PUBLIC tcpcal::proto tcpcal::solver Threads::Threads absl::span
-         absl::status absl::strings
+         absl::status absl::strings absl::str_format
 )

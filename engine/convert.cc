@@ -1,10 +1,13 @@
 #include "engine/convert.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "solver/limits.h"
 #include "solver/rotation.h"
 
 namespace tcpcal {
@@ -23,6 +26,47 @@ std::string PoseField(int i) { return absl::StrCat("poses[", i, "]"); }
 
 bool Finite(const v1::Vector3& v) {
   return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+}
+
+// The physical ranges of solver/limits.h, as a message says them.
+struct Range {
+  double limit_mm;
+  const char* why;
+};
+constexpr Range kWorldRange = {
+    kMaxWorldCoordinateMm,
+    "100 m, farther than any robot cell reaches: a length unit mistake?"};
+constexpr Range kTcpRange = {kMaxTcpCoordinateMm,
+                             "10 m, longer than any tool on a flange"};
+
+// "FIELD.x: 1e+20 mm is beyond +-100000 mm (...)" for the first coordinate
+// of xyz out of range, or OK.
+absl::Status CheckCoordinates(const double xyz[3], const std::string& field,
+                              const char* const names[3], const Range& range,
+                              const std::string& source) {
+  for (int k = 0; k < 3; ++k) {
+    if (!WithinLimit(xyz[k], range.limit_mm)) {
+      return FieldError(absl::StrCat(field, ".", names[k]),
+                        absl::StrFormat("%g mm is beyond +-%g mm (%s)", xyz[k],
+                                        range.limit_mm, range.why),
+                        source);
+    }
+  }
+  return absl::OkStatus();
+}
+
+// A position or TCP: finite, and within its range.
+absl::Status CheckVector(const v1::Vector3& v, const std::string& field,
+                         const Range& range, const std::string& source = "") {
+  if (!Finite(v)) return FieldError(field, "not a finite number", source);
+  static const char* const kNames[3] = {"x", "y", "z"};
+  const double xyz[3] = {v.x(), v.y(), v.z()};
+  return CheckCoordinates(xyz, field, kNames, range, source);
+}
+
+// 0 (the default the option names) or within [low, high]; false for NaN.
+bool ZeroOrWithin(double v, double low, double high) {
+  return v == 0.0 || (v >= low && v <= high);
 }
 
 Eigen::Vector3d ToEigen(const v1::Vector3& v) {
@@ -103,7 +147,59 @@ absl::Status ToCovariance(const google::protobuf::RepeatedField<double>& c,
   }
   for (int i = 0; i < 9; ++i) {
     if (!std::isfinite(c[i])) return FieldError(field, "not finite");
+    if (!WithinLimit(c[i], kMaxCovarianceMm2)) {
+      return FieldError(
+          absl::StrCat(field, "[", i, "]"),
+          absl::StrFormat("%g mm^2 is beyond +-%g mm^2 (a standard deviation "
+                          "of %s)",
+                          c[i], kMaxCovarianceMm2, kTcpRange.why));
+    }
     (*out)(i / 3, i % 3) = c[i];
+  }
+  const double largest = out->cwiseAbs().maxCoeff();
+  const double asymmetry = (*out - out->transpose()).cwiseAbs().maxCoeff();
+  if (!(asymmetry <= 1e-9 * (1.0 + largest))) {
+    return FieldError(field, absl::StrFormat("not symmetric (entries differ "
+                                             "by up to %g mm^2 from their "
+                                             "transposes)",
+                                             asymmetry));
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  eigen.compute(*out, Eigen::EigenvaluesOnly);
+  // Rounding may leave a zero eigenvalue slightly negative.
+  if (!(eigen.eigenvalues().minCoeff() >= -1e-9 * largest)) {
+    return FieldError(
+        field, absl::StrFormat("not positive semi-definite (an eigenvalue of "
+                               "%g mm^2: no variance is negative)",
+                               eigen.eigenvalues().minCoeff()));
+  }
+  return absl::OkStatus();
+}
+
+// The options' magnitudes, each refusal naming its field.
+absl::Status CheckOptions(const v1::SolveOptions& in) {
+  if (!ZeroOrWithin(in.loss_scale_mm(), kMinLossScaleMm, kMaxLossScaleMm)) {
+    return FieldError(
+        "options.loss_scale_mm",
+        absl::StrFormat("%g mm is outside [%g, %g] mm (1 nm to the 100 m of "
+                        "the world); 0 takes the scale from the data",
+                        in.loss_scale_mm(), kMinLossScaleMm, kMaxLossScaleMm));
+  }
+  if (!ZeroOrWithin(in.sigma_mm(), kMinSigmaMm, kMaxSigmaMm)) {
+    return FieldError(
+        "options.sigma_mm",
+        absl::StrFormat("%g mm is outside [%g, %g] mm (a touch noise from 1 "
+                        "nm to 1 m); 0 estimates it from the residuals",
+                        in.sigma_mm(), kMinSigmaMm, kMaxSigmaMm));
+  }
+  if (!ZeroOrWithin(in.outlier_threshold_sigma(), kMinOutlierThresholdSigma,
+                    kMaxOutlierThresholdSigma)) {
+    return FieldError(
+        "options.outlier_threshold_sigma",
+        absl::StrFormat("%g is outside [%g, %g] sigma (below 1 most clean "
+                        "touches are outliers); 0 is the default, 4.03",
+                        in.outlier_threshold_sigma(), kMinOutlierThresholdSigma,
+                        kMaxOutlierThresholdSigma));
   }
   return absl::OkStatus();
 }
@@ -198,6 +294,11 @@ absl::Status ToMotion(const v1::RigidTransform& t, const std::string& field,
       !std::isfinite(t.qz())) {
     return FieldError(field, "not a finite number", source);
   }
+  static const char* const kNames[3] = {"x_mm", "y_mm", "z_mm"};
+  const double xyz[3] = {t.x_mm(), t.y_mm(), t.z_mm()};
+  absl::Status range =
+      CheckCoordinates(xyz, field, kNames, kWorldRange, source);
+  if (!range.ok()) return range;
   out->translation_mm = Eigen::Vector3d(t.x_mm(), t.y_mm(), t.z_mm());
   Eigen::Quaterniond q(t.qw(), t.qx(), t.qy(), t.qz());
   if (q.coeffs().isZero(0.0)) {
@@ -236,6 +337,19 @@ absl::Status JointPose(const v1::Pose& in, int index,
   }
   ForwardKinematics(chain, q->data(), &out->world_from_flange_rotation,
                     &out->flange_in_world);
+  // Each link is within the world range, but a long chain of them need not
+  // be.
+  const Eigen::Vector3d& p = out->flange_in_world;
+  if (!out->world_from_flange_rotation.allFinite() || !p.allFinite() ||
+      !(p.cwiseAbs().maxCoeff() <= kWorldRange.limit_mm)) {
+    return FieldError(
+        PoseField(index),
+        absl::StrFormat("the robot model puts the flange at (%g, %g, %g) mm, "
+                        "beyond +-%g mm (%s)",
+                        p.x(), p.y(), p.z(), kWorldRange.limit_mm,
+                        kWorldRange.why),
+        in.source());
+  }
   return absl::OkStatus();
 }
 
@@ -266,6 +380,14 @@ absl::Status ChainFromProto(const v1::RobotModel& model,
     out.axis = axis.normalized();
     if (!std::isfinite(in.offset_rad())) {
       return FieldError(field + ".offset_rad", "not a finite number", source);
+    }
+    if (!WithinLimit(in.offset_rad(), kMaxAngleRad)) {
+      return FieldError(
+          field + ".offset_rad",
+          absl::StrFormat("%g rad is beyond +-%.0f rad (%.0f "
+                          "turns)",
+                          in.offset_rad(), kMaxAngleRad, kMaxAngleTurns),
+          source);
     }
     out.offset_rad = in.offset_rad();
     if (in.has_limits()) {
@@ -349,10 +471,9 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
       if (!in.has_position()) {
         return FieldError(PoseField(i) + ".position", "missing", in.source());
       }
-      if (!Finite(in.position())) {
-        return FieldError(PoseField(i) + ".position", "not a finite number",
-                          in.source());
-      }
+      absl::Status position = CheckVector(
+          in.position(), PoseField(i) + ".position", kWorldRange, in.source());
+      if (!position.ok()) return position;
       FlangePose& out = problem->poses[i];
       out.flange_in_world = ToEigen(in.position());
       if (given_rotations) {
@@ -377,9 +498,9 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
     }
   }
   if (proto.has_reference_tcp()) {
-    if (!Finite(proto.reference_tcp())) {
-      return FieldError("reference_tcp", "not a finite number");
-    }
+    absl::Status tcp =
+        CheckVector(proto.reference_tcp(), "reference_tcp", kTcpRange);
+    if (!tcp.ok()) return tcp;
     TcpPrior reference;
     reference.tcp_in_flange = ToEigen(proto.reference_tcp());
     absl::Status status =
@@ -389,16 +510,20 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
     problem->reference_tcp = reference;
   }
   if (proto.has_pin()) {
-    if (!Finite(proto.pin())) return FieldError("pin", "not a finite number");
+    absl::Status pin = CheckVector(proto.pin(), "pin", kWorldRange);
+    if (!pin.ok()) return pin;
     problem->pin_in_world = ToEigen(proto.pin());
   }
   if (proto.has_cad_tcp()) {
     const v1::KnownTcp& cad = proto.cad_tcp();
-    if (!Finite(cad.tcp())) {
-      return FieldError("cad_tcp.tcp", "not a finite number");
-    }
-    if (!std::isfinite(cad.sigma_mm()) || cad.sigma_mm() < 0.0) {
-      return FieldError("cad_tcp.sigma_mm", "must be a finite number >= 0");
+    absl::Status tcp = CheckVector(cad.tcp(), "cad_tcp.tcp", kTcpRange);
+    if (!tcp.ok()) return tcp;
+    if (!ZeroOrWithin(cad.sigma_mm(), kMinSigmaMm, kMaxTcpCoordinateMm)) {
+      return FieldError(
+          "cad_tcp.sigma_mm",
+          absl::StrFormat("%g mm is outside [%g, %g] mm; 0 takes the CAD TCP "
+                          "as exact",
+                          cad.sigma_mm(), kMinSigmaMm, kMaxTcpCoordinateMm));
     }
     TcpPrior prior;
     prior.tcp_in_flange = ToEigen(cad.tcp());
@@ -413,6 +538,8 @@ absl::Status FromProto(const v1::Problem& proto, Problem* problem,
     return FieldError("poses", "no poses");
   }
   const v1::SolveOptions& in = proto.options();
+  absl::Status checked = CheckOptions(in);
+  if (!checked.ok()) return checked;
   options->loss = ToLoss(in.loss());
   options->loss_scale_mm = in.loss_scale_mm();
   options->sigma_mm = in.sigma_mm();

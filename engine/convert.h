@@ -30,6 +30,10 @@ using PoseRotations = absl::Span<const Eigen::Matrix3d>;
 // Validates and converts a proto problem. On bad input returns
 // INVALID_ARGUMENT with a message naming the field, e.g.
 // "poses[3].quaternion: quaternion norm 1.5, expected 1 (four_point.csv:5)".
+// Every magnitude is checked against the physical ranges of solver/limits.h
+// (positions and pins within 100 m, TCPs within 10 m, sigmas, loss scales,
+// thresholds, angles, covariances symmetric positive semi-definite), e.g.
+// "poses[3].position.x: 1e+20 mm is beyond +-100000 mm (...)".
 // The method is resolved here when unspecified (see v1::Method).
 // Poses given as joints are turned into flange poses with the problem's
 // robot_model (forward kinematics), after checking the joint count against

@@ -80,7 +80,7 @@ TEST(FromProto, RefusesMissingOrientationAndShortMatrix) {
 TEST(FromProto, RefusesBadOptionsAndCovariance) {
   v1::Problem p = Parse(kFourPoint);
   p.mutable_options()->set_sigma_mm(-1.0);
-  EXPECT_EQ(ConvertError(p).rfind("options: sigma_mm", 0), 0u);
+  EXPECT_EQ(ConvertError(p).rfind("options.sigma_mm: -1 mm is outside", 0), 0u);
   p = Parse(kFourPoint);
   p.mutable_reference_tcp()->set_z(250.0);
   p.add_reference_tcp_covariance(1.0);
