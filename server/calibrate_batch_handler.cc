@@ -99,7 +99,11 @@ class BatchReactor final
       unanswered_ += count;
       tasks_ += static_cast<int>(slices.size());
     }
-    for (const auto& [begin, end] : slices) {
+    for (const auto& slice : slices) {
+      // Copies, not the structured bindings: a lambda may not capture those
+      // before C++20 (clang 14 refuses, for the sanitizer build).
+      const int begin = slice.first;
+      const int end = slice.second;
       const bool queued = solver_->SubmitBulk([this, chunk, first, begin, end] {
         Solve(*chunk->message, first, begin, end);
       });
