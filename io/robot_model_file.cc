@@ -69,7 +69,8 @@ std::mutex& UrdfMutex() {
 
 // Line numbers of the <joint> elements by name, for messages. urdfdom keeps
 // none, so the text is parsed again with tinyxml, only when a message needs
-// a line: a model that loads is parsed once.
+// a line (a model that loads is parsed by urdfdom, and by tinyxml for
+// RefuseJointCycles only).
 class UrdfLines {
  public:
   UrdfLines(const std::string& file, const std::string& text)
@@ -291,6 +292,62 @@ size_t FirstNonBlank(std::string_view text) {
   return i;
 }
 
+// The joints' parent -> child links must form a tree, as urdfdom assumes. A
+// cycle (a link that is its own parent or ancestor) is refused here, before
+// urdfdom sees it: urdfdom links a model's links by shared_ptr, parent to
+// child, and when it then refuses such a file (no root link) the cycle
+// keeps them all alive, a leak per file (LeakSanitizer, found by
+// fuzz/robot_model_fuzzer). OK for anything else, text that is not XML
+// included: urdfdom's and tinyxml's messages say what is wrong with it.
+absl::Status RefuseJointCycles(const std::string& file,
+                               const std::string& text) {
+  TiXmlDocument doc;
+  doc.Parse(text.c_str());
+  const TiXmlElement* robot =
+      doc.Error() ? nullptr : doc.FirstChildElement("robot");
+  if (robot == nullptr) return absl::OkStatus();
+  struct ParentJoint {
+    std::string parent;
+    std::string joint;
+    int row = 0;
+  };
+  std::map<std::string, ParentJoint> parent_of;  // by child link
+  auto link_of = [](const TiXmlElement* joint, const char* which) {
+    const TiXmlElement* e = joint->FirstChildElement(which);
+    const char* link = e != nullptr ? e->Attribute("link") : nullptr;
+    return link != nullptr ? std::string(link) : std::string();
+  };
+  for (const TiXmlElement* e = robot->FirstChildElement("joint"); e != nullptr;
+       e = e->NextSiblingElement("joint")) {
+    const std::string parent = link_of(e, "parent");
+    const std::string child = link_of(e, "child");
+    if (parent.empty() || child.empty()) continue;  // urdfdom says so.
+    const char* name = e->Attribute("name");
+    ParentJoint edge{parent, name != nullptr ? name : "", e->Row()};
+    if (parent == child) {
+      return Invalid(absl::StrCat(file, ":", edge.row),
+                     absl::StrCat("joint '", edge.joint, "': link '", child,
+                                  "' is its own parent"));
+    }
+    parent_of.emplace(child, std::move(edge));  // A second parent: urdfdom's.
+  }
+  for (const auto& [child, edge] : parent_of) {
+    std::string link = edge.parent;
+    for (size_t steps = 0; steps <= parent_of.size(); ++steps) {
+      if (link == child) {
+        return Invalid(absl::StrCat(file, ":", edge.row),
+                       absl::StrCat("joint '", edge.joint, "': link '", child,
+                                    "' is its own ancestor (the joints form "
+                                    "a cycle)"));
+      }
+      auto up = parent_of.find(link);
+      if (up == parent_of.end()) break;
+      link = up->second.parent;
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<v1::RobotModel> ParseUrdfModel(
@@ -298,6 +355,9 @@ absl::StatusOr<v1::RobotModel> ParseUrdfModel(
     const RobotModelFileOptions& options) {
   const std::string file(file_name);
   const std::string text(xml);
+  if (absl::Status cycles = RefuseJointCycles(file, text); !cycles.ok()) {
+    return cycles;
+  }
   urdf::ModelInterfaceSharedPtr urdf;
   UrdfMessages messages;
   std::string exception;

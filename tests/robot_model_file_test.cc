@@ -202,6 +202,31 @@ TEST(UrdfModel, UnknownOrMisplacedLinksAreRefused) {
             "arm.urdf: no revolute joints between link 'l2' and link 'tip'");
 }
 
+// A link that is its own parent or ancestor is refused with the joint's
+// line, before urdfdom sees it: urdfdom refused these too, but the cycle of
+// shared_ptrs it had built leaked every link (LeakSanitizer, found by
+// fuzz/robot_model_fuzzer; its input is in fuzz/robot_model_corpus).
+TEST(UrdfModel, JointCyclesAreRefusedWithTheirLine) {
+  std::string own_child = Arm();
+  const std::string j2_child = "<parent link=\"l1\"/><child link=\"l2\"/>";
+  ASSERT_NE(own_child.find(j2_child), std::string::npos);
+  own_child.replace(own_child.find(j2_child), j2_child.size(),
+                    "<parent link=\"l1\"/><child link=\"l1\"/>");
+  EXPECT_EQ(UrdfRefusal(own_child),
+            "arm.urdf:13: joint 'j2': link 'l1' is its own parent");
+
+  const std::string back =
+      "  <joint name=\"back\" type=\"fixed\">\n"
+      "    <parent link=\"tip\"/><child link=\"base\"/>\n"
+      "  </joint>\n";
+  const std::string refusal = UrdfRefusal(Arm("revolute", back));
+  EXPECT_TRUE(Contains(refusal,
+                       "is its own ancestor (the joints form a "
+                       "cycle)"))
+      << refusal;
+  EXPECT_TRUE(Contains(refusal, "arm.urdf:")) << refusal;
+}
+
 TEST(UrdfModel, UnsupportedJointsAreRefusedWithTheirLine) {
   // j2 starts on line 13 of Arm().
   EXPECT_EQ(UrdfRefusal(Arm("prismatic")),
