@@ -62,6 +62,11 @@ tcpcal_add_test(approach_log_test DATASETS SOURCES approach_log_test.cc
 tcpcal_add_test(robot_model_file_test DATASETS SOURCES robot_model_file_test.cc
   LIBS tcpcal::io tcpcal::engine tcpcal::testing)
 tcpcal_add_test(engine_test SOURCES engine_test.cc LIBS tcpcal::engine)
+# No input takes the process down: hostile problems (hostile_inputs.h)
+# with every loss and formulation through the edge and the solver, the
+# guard in front of Ceres and the last guard of Solve().
+tcpcal_add_test(hostile_input_test SOURCES hostile_input_test.cc
+  LIBS tcpcal::engine tcpcal::solver tcpcal::testing Ceres::ceres)
 tcpcal_add_test(datasets_test DATASETS SOURCES datasets_test.cc
   LIBS tcpcal::io tcpcal::engine)
 tcpcal_add_test(output_test DATASETS SOURCES output_test.cc LIBS tcpcal::cli)
