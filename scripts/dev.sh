@@ -24,6 +24,7 @@ PACKAGES=(
   libabsl-dev libsqlite3-dev libgtest-dev libgmock-dev libbenchmark-dev
   liburdfdom-dev python3-numpy python3-grpcio python3-protobuf
   libpq-dev postgresql
+  clang-14 libfuzzer-14-dev libclang-rt-14-dev
 )
 
 install_missing() {
