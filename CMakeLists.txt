@@ -36,6 +36,27 @@ find_package(benchmark REQUIRED)
 
 option(TCPCAL_BUILD_TESTS "Build the tests (ctest)" ON)
 option(TCPCAL_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# The sanitizer build (scripts/dev.sh sanitize, in its own folder): every
+# target with AddressSanitizer and UndefinedBehaviorSanitizer, halting at the
+# first report. TCPCAL_FUZZ adds the libFuzzer targets of fuzz/ (clang only)
+# and coverage instrumentation for them; it implies TCPCAL_SANITIZE.
+option(TCPCAL_SANITIZE "Build with ASan and UBSan" OFF)
+option(TCPCAL_FUZZ "Build the libFuzzer targets (clang; implies TCPCAL_SANITIZE)"
+       OFF)
+if(TCPCAL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TCPCAL_FUZZ needs clang (libFuzzer): configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(TCPCAL_SANITIZE ON)
+  # Coverage for libFuzzer in every object; the fuzzers link -fsanitize=fuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(TCPCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 enable_testing()
 
@@ -57,4 +78,7 @@ if(TCPCAL_BUILD_TESTS)
 endif()
 if(TCPCAL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(TCPCAL_FUZZ)
+  add_subdirectory(fuzz)
 endif()
