@@ -6,7 +6,22 @@
 #                          (127.0.0.1:50051, tool library var/tcpcal.db;
 #                          FLAGS go to the server, see tcpcal-server --help)
 #   scripts/dev.sh demo    setup, then calibrate the bundled example locally
-#   scripts/dev.sh test    setup, then run every test with ctest
+#   scripts/dev.sh test    setup, then everything CI runs (.ci/run): every
+#                          test with ctest, then the sanitizer build's
+#                          (sanitize) and the fuzzers for a minute each (fuzz)
+#   scripts/dev.sh quick   setup, then every test of the normal build only:
+#                          the developer's loop
+#   scripts/dev.sh sanitize
+#                          the sanitizer build (clang, ASan + UBSan, halting
+#                          at the first report; the fuzzers too) in
+#                          build-sanitize/, and every test with ctest in it
+#   scripts/dev.sh fuzz [SECONDS]
+#                          the sanitizer build, then each fuzzer of fuzz/ for
+#                          SECONDS (default $FUZZ_SECONDS, 60) from its seed
+#                          corpus; a crash fails, its input kept under
+#                          build-sanitize/fuzz/artifacts/ (the log says where)
+#   scripts/dev.sh fuzz-seeds
+#                          rewrite fuzz/*_corpus/ from datasets/ (committed)
 #   --verbose (before the command or after it): the whole of cmake's and
 #                          make's output instead of one line of progress
 # Installing needs root (or sudo); nothing is downloaded but Debian packages.
@@ -14,7 +29,10 @@ set -euo pipefail
 
 cd "$(dirname "$0")/.."
 BUILD_DIR=${BUILD_DIR:-build}
+SANITIZE_DIR=${SANITIZE_DIR:-build-sanitize}
 JOBS=${JOBS:-$(nproc)}
+FUZZ_SECONDS=${FUZZ_SECONDS:-60}
+FUZZERS=(approach_log solve robot_model service)
 VERBOSE=0
 
 PACKAGES=(
@@ -52,23 +70,27 @@ install_missing() {
 # $BUILD_DIR/build.log and the terminal gets one line of progress (rewritten
 # in place on a terminal, a short summary otherwise); a failed build prints
 # the log's last lines, where the compiler's error is.
+# build [DIR CMAKE_ARGS...]: the normal build in $BUILD_DIR by default.
 build() {
+  local dir=${1:-$BUILD_DIR}
+  [ $# -gt 0 ] && shift
+  local config=(-DCMAKE_BUILD_TYPE=Release "$@")
   if [ "$VERBOSE" -eq 1 ]; then
-    cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
-    cmake --build "$BUILD_DIR" -j "$JOBS"
+    cmake -S . -B "$dir" "${config[@]}"
+    cmake --build "$dir" -j "$JOBS"
     return
   fi
-  mkdir -p "$BUILD_DIR"
-  local log="$BUILD_DIR/build.log" start=$SECONDS tty=0
+  mkdir -p "$dir"
+  local log="$dir/build.log" start=$SECONDS tty=0
   [ -t 2 ] && tty=1
   : >"$log"
-  if ! cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >>"$log" 2>&1; then
+  if ! cmake -S . -B "$dir" "${config[@]}" >>"$log" 2>&1; then
     echo "dev.sh: cmake failed; the end of $log:" >&2
     tail -n 40 "$log" >&2
     exit 1
   fi
   set +e
-  cmake --build "$BUILD_DIR" -j "$JOBS" 2>&1 | tee -a "$log" |
+  cmake --build "$dir" -j "$JOBS" 2>&1 | tee -a "$log" |
     awk -v tty="$tty" '
       match($0, /^\[ *[0-9]+%\]/) {
         pct = substr($0, RSTART + 1, RLENGTH - 2) + 0
@@ -88,7 +110,88 @@ build() {
     tail -n 40 "$log" >&2
     exit 1
   fi
-  echo "dev.sh: built in $((SECONDS - start)) s (full output: $log)" >&2
+  echo "dev.sh: built $dir in $((SECONDS - start)) s (full output: $log)" >&2
+}
+
+# The sanitizer build: clang, ASan + UBSan on every target, halting at the
+# first report, -O1 with line tables for readable stacks, and the fuzzers.
+build_sanitize() {
+  CC=clang-14 CXX=clang++-14 build "$SANITIZE_DIR" -DTCPCAL_FUZZ=ON \
+    "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -gline-tables-only -DNDEBUG"
+}
+
+# What a sanitizer report does: stop the process with a stack trace, so
+# that its test fails. Leak checks on (LeakSanitizer, part of ASan).
+export_sanitizer_options() {
+  export ASAN_OPTIONS=${ASAN_OPTIONS:-halt_on_error=1:abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=0}
+  export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+}
+
+# Every test of the sanitizer build.
+test_sanitize() {
+  export_sanitizer_options
+  local start=$SECONDS
+  ctest --test-dir "$SANITIZE_DIR" --output-on-failure -j "$JOBS"
+  echo "dev.sh: sanitizer tests passed in $((SECONDS - start)) s" >&2
+}
+
+# One fuzzer for $2 seconds from its seed corpus (fuzz/NAME_corpus, read
+# only) and what it found before (build-sanitize/fuzz/corpus/NAME). A crash
+# or a timeout fails, its input saved under build-sanitize/fuzz/artifacts/.
+run_fuzzer() {
+  local name=$1 seconds=$2 dir=$SANITIZE_DIR/fuzz
+  local work=$dir/corpus/$name log=$dir/$name.log
+  mkdir -p "$work" "$dir/artifacts"
+  if "$dir/${name}_fuzzer" -max_total_time="$seconds" -timeout=30 \
+    -rss_limit_mb=4096 -print_final_stats=1 \
+    -artifact_prefix="$dir/artifacts/$name-" "$work" "fuzz/${name}_corpus" \
+    >"$log" 2>&1; then
+    local runs rate
+    runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+    rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
+    echo "dev.sh: ${name}_fuzzer: ${runs:-?} runs in ${seconds} s" \
+      "(${rate:-?}/s), no crash (log: $log)" >&2
+    return 0
+  fi
+  echo "dev.sh: ${name}_fuzzer FAILED; the end of $log:" >&2
+  tail -n 40 "$log" >&2
+  echo "dev.sh: the input is kept in:" \
+    "$(ls -t "$dir/artifacts/$name-"* 2>/dev/null | head -n 1)" >&2
+  echo "dev.sh: reproduce: $dir/${name}_fuzzer INPUT" >&2
+  return 1
+}
+
+# Every fuzzer, $JOBS at a time.
+run_fuzzers() {
+  local seconds=$1 failed=0 running=0 name
+  export_sanitizer_options
+  for name in "${FUZZERS[@]}"; do
+    run_fuzzer "$name" "$seconds" &
+    running=$((running + 1))
+    if [ "$running" -ge "$JOBS" ]; then
+      wait -n || failed=1
+      running=$((running - 1))
+    fi
+  done
+  while [ "$running" -gt 0 ]; do
+    wait -n || failed=1
+    running=$((running - 1))
+  done
+  return "$failed"
+}
+
+# The text fuzzers' seeds are dataset files (long logs cut to 60 lines); the
+# proto fuzzers' are written by make_fuzz_seeds. Files of other names (the
+# regression_* inputs of crashes found, the hostile_* ones) stay.
+write_fuzz_seeds() {
+  local out=fuzz/approach_log_corpus f name
+  mkdir -p "$out" fuzz/robot_model_corpus
+  for f in datasets/*.csv datasets/*/*.csv datasets/frame/bad/*.csv; do
+    name=${f#datasets/}
+    head -n 60 "$f" >"$out/${name//\//_}"
+  done
+  cp datasets/joints/robots/* tests/data/*.urdf fuzz/robot_model_corpus/
+  "$SANITIZE_DIR/fuzz/make_fuzz_seeds" datasets fuzz
 }
 
 # --verbose may come before or after the command; the rest goes through.
@@ -118,9 +221,32 @@ case "${1:-}" in
     install_missing
     build
     ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
+    build_sanitize
+    test_sanitize
+    run_fuzzers "$FUZZ_SECONDS"
+    ;;
+  quick)
+    install_missing
+    build
+    ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
+    ;;
+  sanitize)
+    install_missing
+    build_sanitize
+    test_sanitize
+    ;;
+  fuzz)
+    install_missing
+    build_sanitize
+    run_fuzzers "${2:-$FUZZ_SECONDS}"
+    ;;
+  fuzz-seeds)
+    install_missing
+    build_sanitize
+    write_fuzz_seeds
     ;;
   *)
-    echo "usage: scripts/dev.sh [--verbose] setup|serve [FLAGS]|demo|test" >&2
+    echo "usage: scripts/dev.sh [--verbose] setup|serve [FLAGS]|demo|test|quick|sanitize|fuzz [SECONDS]|fuzz-seeds" >&2
     exit 2
     ;;
 esac
