@@ -293,7 +293,8 @@ size_t FirstNonBlank(std::string_view text) {
 }
 
 // The joints' parent -> child links must form a tree, as urdfdom assumes. A
-// cycle (a link that is its own parent or ancestor) is refused here, before
+// cycle (a link that is its own parent or ancestor, or the child of two
+// joints) is refused here, before
 // urdfdom sees it: urdfdom links a model's links by shared_ptr, parent to
 // child, and when it then refuses such a file (no root link) the cycle
 // keeps them all alive, a leak per file (LeakSanitizer, found by
@@ -329,7 +330,17 @@ absl::Status RefuseJointCycles(const std::string& file,
                      absl::StrCat("joint '", edge.joint, "': link '", child,
                                   "' is its own parent"));
     }
-    parent_of.emplace(child, std::move(edge));  // A second parent: urdfdom's.
+    if (auto first = parent_of.find(child); first != parent_of.end()) {
+      // urdfdom keeps the last parent and can be left with a cycle (link_2
+      // below link_3 below link_2): refused here, the leak above too.
+      return Invalid(
+          absl::StrCat(file, ":", edge.row),
+          absl::StrCat("joint '", edge.joint, "': link '", child,
+                       "' is already the child of joint '", first->second.joint,
+                       "' (line ", first->second.row,
+                       "); a link has one parent (the links form a tree)"));
+    }
+    parent_of.emplace(child, std::move(edge));
   }
   for (const auto& [child, edge] : parent_of) {
     std::string link = edge.parent;

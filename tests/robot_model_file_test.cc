@@ -225,6 +225,17 @@ TEST(UrdfModel, JointCyclesAreRefusedWithTheirLine) {
                        "cycle)"))
       << refusal;
   EXPECT_TRUE(Contains(refusal, "arm.urdf:")) << refusal;
+
+  // A second parent for l2 (and with it the cycle l2 -> tip -> l2 that
+  // urdfdom built: found by the fuzzer too).
+  const std::string second_parent =
+      "  <joint name=\"again\" type=\"fixed\">\n"
+      "    <parent link=\"tip\"/><child link=\"l2\"/>\n"
+      "  </joint>\n";
+  EXPECT_EQ(UrdfRefusal(Arm("revolute", second_parent)),
+            "arm.urdf:23: joint 'again': link 'l2' is already the child of "
+            "joint 'j2' (line 13); a link has one parent (the links form a "
+            "tree)");
 }
 
 TEST(UrdfModel, UnsupportedJointsAreRefusedWithTheirLine) {
