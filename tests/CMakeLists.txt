@@ -112,6 +112,14 @@ target_compile_definitions(server_process_test PRIVATE
   TCPCAL_EXAMPLE="$<TARGET_FILE:calibrate_file>")
 add_dependencies(server_process_test tcpcal_server tcpcal calibrate_file)
 
+# The crash inputs of hostile_inputs.h through tcpcal-server as a process
+# and through the CLI, locally and with --server.
+tcpcal_add_test(hostile_input_server_test DATASETS
+  SOURCES hostile_input_server_test.cc LIBS tcpcal::client tcpcal::testing)
+target_compile_definitions(hostile_input_server_test PRIVATE
+  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
+add_dependencies(hostile_input_server_test tcpcal_server tcpcal)
+
 # The client's target lists and request ids (no server).
 tcpcal_add_test(client_test SOURCES client_test.cc LIBS tcpcal::client)
 
