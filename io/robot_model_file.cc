@@ -20,6 +20,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "io/text_scan.h"
 
 namespace tcpcal {
 namespace {
@@ -365,6 +366,18 @@ absl::StatusOr<v1::RobotModel> ParseUrdfModel(
     std::string_view xml, std::string_view file_name,
     const RobotModelFileOptions& options) {
   const std::string file(file_name);
+  // Text first: tinyxml 2.6.2 (under urdfdom, UrdfLines and
+  // RefuseJointCycles) trusts a UTF-8 lead byte's length, so a cut-short
+  // sequence at the end makes it read past the text (AddressSanitizer,
+  // found by fuzz/robot_model_fuzzer); a NUL byte would silently end it.
+  bool is_nul = false;
+  if (const size_t bad = text::FirstNonTextByte(xml, &is_nul);
+      bad != std::string_view::npos) {
+    return Invalid(absl::StrCat(file, ":", text::LineOfOffset(xml, bad)),
+                   absl::StrCat("not a text URDF file (",
+                                is_nul ? "NUL byte" : "invalid UTF-8",
+                                " at byte ", bad, "); save it as UTF-8 text"));
+  }
   const std::string text(xml);
   if (absl::Status cycles = RefuseJointCycles(file, text); !cycles.ok()) {
     return cycles;

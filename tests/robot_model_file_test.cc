@@ -238,6 +238,26 @@ TEST(UrdfModel, JointCyclesAreRefusedWithTheirLine) {
             "tree)");
 }
 
+// Text that is not UTF-8 is refused before tinyxml reads it: a UTF-8 lead
+// byte cut short at the end made tinyxml read past the text
+// (AddressSanitizer, found by fuzz/robot_model_fuzzer; its input is in
+// fuzz/robot_model_corpus).
+TEST(UrdfModel, TextThatIsNotUtf8IsRefusedWithItsLine) {
+  std::string xml = Arm();
+  const size_t tip = xml.find("<link name=\"tip\"/>");
+  ASSERT_NE(tip, std::string::npos);
+  EXPECT_EQ(UrdfRefusal(xml.substr(0, tip) + "<link name=\"\xe9\xe9"),
+            "arm.urdf:6: not a text URDF file (invalid UTF-8 at byte " +
+                std::to_string(tip + 12) + "); save it as UTF-8 text");
+  EXPECT_EQ(
+      UrdfRefusal(xml.substr(0, tip) + std::string(1, '\0') + xml.substr(tip)),
+      "arm.urdf:6: not a text URDF file (NUL byte at byte " +
+          std::to_string(tip) + "); save it as UTF-8 text");
+  // UTF-8 itself is fine (a name in it).
+  xml.replace(xml.find("name=\"arm\""), 10, "name=\"bras \xc3\xa0\"");
+  EXPECT_TRUE(ParseRobotModel(xml, "arm.urdf").ok());
+}
+
 TEST(UrdfModel, UnsupportedJointsAreRefusedWithTheirLine) {
   // j2 starts on line 13 of Arm().
   EXPECT_EQ(UrdfRefusal(Arm("prismatic")),
