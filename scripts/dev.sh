@@ -115,10 +115,13 @@ build() {
   echo "dev.sh: built $dir in $((SECONDS - start)) s (full output: $log)" >&2
 }
 
-# The sanitizer build: clang, ASan + UBSan on every target, halting at the
-# first report, -O1 with line tables for readable stacks, and the fuzzers.
+# The sanitizer build: clang, ASan + UBSan on every library, tool and test,
+# halting at the first report, -O1 with line tables for readable stacks, and
+# the fuzzers. Not the benchmarks (their smoke tests run in the normal
+# build): they are measurements, and building them twice costs CI minutes.
 build_sanitize() {
   CC=clang-14 CXX=clang++-14 build "$SANITIZE_DIR" -DTCPCAL_FUZZ=ON \
+    -DTCPCAL_BUILD_BENCHMARKS=OFF \
     "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -gline-tables-only -DNDEBUG"
 }
 
