@@ -719,7 +719,9 @@ TEST(ImportUr, ScriptWithMalformedCallsKeepsTheGoodOnes) {
 
 TEST(Import, AFrameThatOverflowsIsAnErrorNotANan) {
   // 1e306 m is a finite number but not a finite number of mm; a rotation
-  // vector of 1e241 rad has no finite axis.
+  // vector of 1e241 rad is refused by RotationFromRotationVector itself
+  // (solver/limits.h: beyond 1000 turns a double cannot say which rotation
+  // is meant), with the angle named.
   ImportResult r = Import(Controller::kUr,
                           "set_tcp(p[1e306, 0, 0, 0, 0, 0])\n"
                           "set_tcp(p[0, 0, 0.1, -0.9632e241, 0, 0])\n",
@@ -728,8 +730,9 @@ TEST(Import, AFrameThatOverflowsIsAnErrorNotANan) {
             (std::vector<std::string>{
                 "big.script:1: set_tcp: the frame is not finite (a value is "
                 "too large to be a tool frame)",
-                "big.script:2: set_tcp: the frame is not finite (a value is "
-                "too large to be a tool frame)"}));
+                "big.script:2: set_tcp: rotation vector angle 9.632e+240 rad "
+                "is beyond 6283 rad (1000 turns): not an angle a controller "
+                "logs"}));
   EXPECT_TRUE(r.tools.empty());
 }
 
