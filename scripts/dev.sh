@@ -170,6 +170,9 @@ run_fuzzer() {
 run_fuzzers() {
   local seconds=$1 failed=0 running=0 name
   export_sanitizer_options
+  # gRPC's allocations of the in-process server still running at exit
+  # (fuzz/lsan_suppressions.txt says why); nothing of ours.
+  export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/fuzz/lsan_suppressions.txt}
   for name in "${FUZZERS[@]}"; do
     run_fuzzer "$name" "$seconds" &
     running=$((running + 1))
