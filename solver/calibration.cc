@@ -8,6 +8,7 @@
 //   internal/base_tool.h       reference rows R_j t_ref + p_j - q_g
 //   internal/direct_input.h    CAD TCP (given, or a prior), measured pin
 //   internal/repetitions.h     each group alone
+//   internal/result_guard.h    the last guard: no number that is not finite
 #include "solver/calibration.h"
 
 #include <algorithm>
@@ -24,9 +25,11 @@
 #include "solver/internal/observability.h"
 #include "solver/internal/refine.h"
 #include "solver/internal/repetitions.h"
+#include "solver/internal/result_guard.h"
 #include "solver/internal/robust_fit.h"
 #include "solver/internal/summarise.h"
 #include "solver/internal/validation.h"
+#include "solver/limits.h"
 
 namespace tcpcal {
 namespace {
@@ -65,18 +68,29 @@ void SolveToolFrame(const SolveOptions& options, internal::FitState* fit,
 }  // namespace
 
 bool SolveOptions::IsValid(std::string* error) const {
-  auto fail = [error](const char* message) {
+  auto fail = [error](const std::string& message) {
     *error = message;
     return false;
   };
-  if (!(loss_scale_mm >= 0.0) || !std::isfinite(loss_scale_mm)) {
-    return fail("loss_scale_mm must be a finite number >= 0 (0: from data)");
+  // 0, or within [low, high] (solver/limits.h); false for NaN.
+  auto zero_or_within = [](double v, double low, double high) {
+    return v == 0.0 || (v >= low && v <= high);
+  };
+  if (!zero_or_within(loss_scale_mm, kMinLossScaleMm, kMaxLossScaleMm)) {
+    return fail(internal::Printf(
+        "loss_scale_mm must be 0 (from the data) or within [%g, %g] mm",
+        kMinLossScaleMm, kMaxLossScaleMm));
   }
-  if (!(sigma_mm >= 0.0) || !std::isfinite(sigma_mm)) {
-    return fail("sigma_mm must be a finite number >= 0 (0: estimated)");
+  if (!zero_or_within(sigma_mm, kMinSigmaMm, kMaxSigmaMm)) {
+    return fail(
+        internal::Printf("sigma_mm must be 0 (estimated) or within [%g, %g] mm",
+                         kMinSigmaMm, kMaxSigmaMm));
   }
-  if (!(outlier_threshold_sigma > 0.0)) {
-    return fail("outlier_threshold_sigma must be > 0");
+  if (!(outlier_threshold_sigma >= kMinOutlierThresholdSigma &&
+        outlier_threshold_sigma <= kMaxOutlierThresholdSigma)) {
+    return fail(
+        internal::Printf("outlier_threshold_sigma must be within [%g, %g]",
+                         kMinOutlierThresholdSigma, kMaxOutlierThresholdSigma));
   }
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) {
     return fail("rank_tolerance must be in (0, 1)");
@@ -88,50 +102,64 @@ bool SolveOptions::IsValid(std::string* error) const {
     return fail("max_rotation_stddev_deg must be > 0");
   }
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
-  if (!(max_solver_time_s >= 0.0))
-    return fail("max_solver_time_s must be >= 0");
+  if (!(max_solver_time_s >= 0.0) || !std::isfinite(max_solver_time_s)) {
+    return fail("max_solver_time_s must be a finite number >= 0");
+  }
   return true;
 }
+
+namespace {
+
+// The stages in order, into *result.
+void RunStages(const Problem& problem, const SolveOptions& options,
+               SolveResult* result) {
+  std::string error;
+  if (!options.IsValid(&error)) {
+    internal::Refuse("invalid options: " + error, result);
+    return;
+  }
+  if (problem.method == Method::kDirectCad) {
+    internal::SolveDirectCad(problem, result);
+    if (result->status == SolveStatus::kOk && problem.cad_frame) {
+      internal::ReportCadFrame(*problem.cad_frame, result);
+    }
+    return;
+  }
+  // Each stage returns false when it has given the result its final status
+  // (invalid input, underdetermined, failed).
+  internal::FitState fit;
+  if (!internal::PrepareFit(problem, options, &fit, result)) return;
+  if (fit.model->data().has_frame) {
+    SolveToolFrame(options, &fit, result);
+    return;
+  }
+  if (!internal::CheckObservability(options, &fit, result) ||
+      !internal::InitialGuess(options, &fit, result)) {
+    return;
+  }
+  // With no loss the closed form is the answer; otherwise the robust fit
+  // and the Ceres refinement from it.
+  if (options.loss != LossType::kNone) {
+    internal::RobustFit(options, &fit, result);
+    if (!internal::Refine(options, &fit, result)) return;
+  }
+  if (!internal::Summarise(options, &fit, result)) return;
+  internal::SolveGroupsAlone(options, fit, result);
+  // No orientation rows: a CAD frame is the frame, as given.
+  if (problem.cad_frame) internal::ReportCadFrame(*problem.cad_frame, result);
+}
+
+}  // namespace
 
 SolveResult Solve(const Problem& problem, const SolveOptions& options) {
   SolveResult result;
   result.method = problem.method;
   result.formulation = options.formulation;
   result.loss = options.loss;
-  std::string error;
-  if (!options.IsValid(&error)) {
-    internal::Refuse("invalid options: " + error, &result);
-    return result;
-  }
-  if (problem.method == Method::kDirectCad) {
-    internal::SolveDirectCad(problem, &result);
-    if (result.status == SolveStatus::kOk && problem.cad_frame) {
-      internal::ReportCadFrame(*problem.cad_frame, &result);
-    }
-    return result;
-  }
-  // Each stage returns false when it has given the result its final status
-  // (invalid input, underdetermined, failed).
-  internal::FitState fit;
-  if (!internal::PrepareFit(problem, options, &fit, &result)) return result;
-  if (fit.model->data().has_frame) {
-    SolveToolFrame(options, &fit, &result);
-    return result;
-  }
-  if (!internal::CheckObservability(options, &fit, &result) ||
-      !internal::InitialGuess(options, &fit, &result)) {
-    return result;
-  }
-  // With no loss the closed form is the answer; otherwise the robust fit
-  // and the Ceres refinement from it.
-  if (options.loss != LossType::kNone) {
-    internal::RobustFit(options, &fit, &result);
-    if (!internal::Refine(options, &fit, &result)) return result;
-  }
-  if (!internal::Summarise(options, &fit, &result)) return result;
-  internal::SolveGroupsAlone(options, fit, &result);
-  // No orientation rows: a CAD frame is the frame, as given.
-  if (problem.cad_frame) internal::ReportCadFrame(*problem.cad_frame, &result);
+  RunStages(problem, options, &result);
+  // The last guard: never a number that is not finite, least of all in an
+  // OK answer (internal/result_guard.h).
+  internal::GuardFinite(&result);
   return result;
 }
 

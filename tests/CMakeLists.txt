@@ -64,6 +64,11 @@ tcpcal_add_test(robot_model_file_test DATASETS SOURCES robot_model_file_test.cc
   LIBS tcpcal::io tcpcal::engine tcpcal::testing)
 tcpcal_add_test(engine_test SOURCES engine_test.cc
   LIBS tcpcal::engine tcpcal::testing)
+# No input takes the process down: hostile problems (hostile_inputs.h)
+# with every loss and formulation through the edge and the solver, the
+# guard in front of Ceres and the last guard of Solve().
+tcpcal_add_test(hostile_input_test SOURCES hostile_input_test.cc
+  LIBS tcpcal::engine tcpcal::solver tcpcal::testing Ceres::ceres)
 tcpcal_add_test(datasets_test DATASETS SOURCES datasets_test.cc
   LIBS tcpcal::io tcpcal::engine)
 tcpcal_add_test(output_test DATASETS SOURCES output_test.cc LIBS tcpcal::cli)
@@ -124,6 +129,14 @@ target_compile_definitions(server_process_test PRIVATE
   TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>"
   TCPCAL_EXAMPLE="$<TARGET_FILE:calibrate_file>")
 add_dependencies(server_process_test tcpcal_server tcpcal calibrate_file)
+
+# The crash inputs of hostile_inputs.h through tcpcal-server as a process
+# and through the CLI, locally and with --server.
+tcpcal_add_test(hostile_input_server_test DATASETS
+  SOURCES hostile_input_server_test.cc LIBS tcpcal::client tcpcal::testing)
+target_compile_definitions(hostile_input_server_test PRIVATE
+  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
+add_dependencies(hostile_input_server_test tcpcal_server tcpcal)
 
 # The client's target lists and request ids (no server).
 tcpcal_add_test(client_test SOURCES client_test.cc LIBS tcpcal::client)
