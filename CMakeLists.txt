@@ -27,6 +27,11 @@ find_package(SQLite3 REQUIRED)
 # libpq (libpq-dev), for the PostgreSQL tool library and its tests.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
+# The HTTP front end of tcpcal-server (libcpp-httplib-dev: Debian builds it
+# as a library, with OpenSSL; its .pc carries the matching defines).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# zlib (zlib1g-dev): the HTTP answers are gzipped by the server itself.
+find_package(ZLIB REQUIRED)
 # URDF robot models (liburdfdom-dev; its config also finds console_bridge
 # and urdfdom_headers).
 find_package(urdfdom REQUIRED)
@@ -36,6 +41,27 @@ find_package(benchmark REQUIRED)
 
 option(TCPCAL_BUILD_TESTS "Build the tests (ctest)" ON)
 option(TCPCAL_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# The sanitizer build (scripts/dev.sh sanitize, in its own folder): every
+# target with AddressSanitizer and UndefinedBehaviorSanitizer, halting at the
+# first report. TCPCAL_FUZZ adds the libFuzzer targets of fuzz/ (clang only)
+# and coverage instrumentation for them; it implies TCPCAL_SANITIZE.
+option(TCPCAL_SANITIZE "Build with ASan and UBSan" OFF)
+option(TCPCAL_FUZZ "Build the libFuzzer targets (clang; implies TCPCAL_SANITIZE)"
+       OFF)
+if(TCPCAL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TCPCAL_FUZZ needs clang (libFuzzer): configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(TCPCAL_SANITIZE ON)
+  # Coverage for libFuzzer in every object; the fuzzers link -fsanitize=fuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(TCPCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 enable_testing()
 
@@ -48,6 +74,8 @@ add_subdirectory(io)
 add_subdirectory(controllers)
 add_subdirectory(store)
 add_subdirectory(client)
+# The web page's files, embedded for the server's HTTP front end.
+add_subdirectory(web)
 add_subdirectory(server)
 add_subdirectory(cli)
 # The synthetic generator (tcpcal::testing): tests and tcpcal-bench use it.
@@ -57,4 +85,7 @@ if(TCPCAL_BUILD_TESTS)
 endif()
 if(TCPCAL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(TCPCAL_FUZZ)
+  add_subdirectory(fuzz)
 endif()

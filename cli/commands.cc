@@ -19,9 +19,12 @@ using flags::Range;
 constexpr char kVersion[] = "tcpcal 0.1.0";
 
 constexpr char kExitStatus[] =
-    "exit status: 0 every problem OK, 1 some problem not OK (underdetermined, "
-    "invalid input, failed), 2 bad usage or a file refused as a whole, 3 the "
-    "server could not be reached or failed the call.";
+    "exit status: 0 every problem OK (and with --save every result saved), 1 "
+    "some problem not OK (underdetermined, invalid input, failed, or its tool "
+    "frame not determined) or some result not saved (over --max-rms or "
+    "--max-residual), 2 bad usage or a file refused as a whole, 3 the server "
+    "could not be reached, failed the call, or its tool library failed a "
+    "save.";
 
 constexpr char kLibraryExitStatus[] =
     "exit status: 0 done, 1 no such %s or one the server refuses, 2 bad usage "
@@ -32,6 +35,27 @@ std::string Format(const char* pattern, const std::string& what) {
   std::string out = pattern;
   const size_t at = out.find("%s");
   return at == std::string::npos ? out : out.replace(at, 2, what);
+}
+
+// --cad-frame X,Y,Z,A,B,C[,SIGMA_MM,SIGMA_DEG] (both sigmas or neither,
+// each >= 0).
+flags::Setter FrameSetter(std::vector<double>* frame) {
+  const flags::NumberList list{Range(), 6, 8,
+                               "X,Y,Z,A,B,C or X,Y,Z,A,B,C,SIGMA_MM,SIGMA_DEG"};
+  return [list, frame](const std::string& text, std::string* why) {
+    std::vector<double> numbers;
+    if (!flags::ParseNumberList(text, list, &numbers, why)) return false;
+    if (numbers.size() == 7) {
+      *why = "give both SIGMA_MM and SIGMA_DEG, or neither";
+      return false;
+    }
+    if (numbers.size() == 8 && (numbers[6] < 0.0 || numbers[7] < 0.0)) {
+      *why = "SIGMA_MM and SIGMA_DEG must be >= 0";
+      return false;
+    }
+    *frame = std::move(numbers);
+    return true;
+  };
 }
 
 // --pin X,Y,Z, and with_sigma --reference-tcp, --cad-tcp X,Y,Z[,SIGMA]
@@ -149,6 +173,42 @@ void AddExportFlags(CLI::App* app, ControllerFlags* c) {
       ->group("controller");
 }
 
+// --tls-ca, --tls-cert, --tls-key, --token-file (README, "Security").
+void AddConnection(CLI::App* app, ConnectionFlags* c,
+                   const std::string& group) {
+  AddText(app, "--tls-ca", &c->tls_ca,
+          "TLS: the CA certificates (PEM) the server's certificate must be "
+          "signed by; any of the --tls flags turns TLS on")
+      ->type_name("FILE")
+      ->default_str("the system's CAs with --tls-cert, else plaintext")
+      ->group(group);
+  AddText(app, "--tls-cert", &c->tls_cert,
+          "mutual TLS: this client's certificate (PEM, with --tls-key), for a "
+          "server that requires one")
+      ->type_name("FILE")
+      ->default_str("none")
+      ->group(group);
+  AddText(app, "--tls-key", &c->tls_key,
+          "mutual TLS: the private key of --tls-cert (PEM)")
+      ->type_name("FILE")
+      ->default_str("none")
+      ->group(group);
+  AddText(app, "--token-file", &c->token_file,
+          "the bearer token for a server with --auth-tokens: the file's "
+          "first line (keep it mode 600)")
+      ->type_name("FILE")
+      ->default_str("$TCPCAL_TOKEN when set, else none")
+      ->group(group);
+}
+
+std::optional<std::string> CheckConnection(const ConnectionFlags& c) {
+  if (c.tls_cert.empty() != c.tls_key.empty()) {
+    return "--tls-cert and --tls-key go together: a client certificate "
+           "needs its private key";
+  }
+  return std::nullopt;
+}
+
 bool IsUriTarget(const std::string& address) {
   for (const char* scheme :
        {"dns:", "ipv4:", "ipv6:", "unix:", "unix-abstract:", "vsock:"}) {
@@ -251,7 +311,8 @@ void CommandLine::AddSolveFlags(CLI::App* solve, bool for_export) {
   SolveFlags& s = solve_;
   solve
       ->add_option("FILE", s.files,
-                   "approach logs (CSV); none with --cad-tcp alone")
+                   "approach logs (CSV); none with --cad-tcp or --cad-frame "
+                   "alone")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   const std::string method =
       "method (default: multi-approach, several approaches of one pin per "
@@ -272,6 +333,14 @@ void CommandLine::AddSolveFlags(CLI::App* solve, bool for_export) {
                   "poses are not used; with SIGMA (mm per axis) it is a prior "
                   "for the solve",
                   "X,Y,Z[,SIGMA]", "")
+      ->group(method);
+  flags::AddValue(solve, "--cad-frame", FrameSetter(&s.cad_frame),
+                  "a CAD tool frame: the TCP (mm) and the rotation flange -> "
+                  "tool as KUKA A,B,C (degrees); the orientation counterpart "
+                  "of --cad-tcp. Without the sigmas it is taken as given and "
+                  "the poses are not used; with them (mm and degrees per "
+                  "axis) it is a prior for the solve",
+                  "X,Y,Z,A,B,C[,SIGMA_MM,SIGMA_DEG]", "")
       ->group(method);
   AddText(solve, "--robot", &s.robot,
           "the robot's name, for a problem without FILE (--cad-tcp alone) or "
@@ -341,9 +410,25 @@ void CommandLine::AddSolveFlags(CLI::App* solve, bool for_export) {
       solve, "--formulation", &s.formulation,
       {{"pivot", Formulation::kPivot}, {"pairwise", Formulation::kPairwise}},
       "pivot: the TCP and one pin per group; pairwise: the paper's "
-      "(A_j - A_i) r = 0 over pose pairs")
+      "(A_j - A_i) r = 0 over pose pairs (it takes no orientation rows)")
       ->default_str("pivot")
       ->group(estimation);
+
+  const std::string frame =
+      "tool frame (logs with orientation rows, datasets/FORMAT.md \"Tool "
+      "orientation\")";
+  AddNumber(solve, "--jog-sigma", &s.jog_sigma_mm, Range::Above(0),
+            "positioning noise of jog rows per axis, the robot's "
+            "repeatability, mm")
+      ->type_name("MM")
+      ->default_str("0.03")
+      ->group(frame);
+  AddSwitch(solve, "--free-spin", &s.free_spin,
+            "the tool is 5D on purpose (a torch, a nozzle): with one taught "
+            "axis the spin about it is the convention's (the rotation "
+            "closest to the flange's) and the frame is OK rather than "
+            "UNDERDETERMINED; the free axis is still named")
+      ->group(frame);
 
   const std::string server = "server (default: solve here, in this process)";
   AddServer(solve, &s.server,
@@ -386,6 +471,7 @@ void CommandLine::AddSolveFlags(CLI::App* solve, bool for_export) {
       ->type_name("S")
       ->default_str("60 plus 10 ms per problem")
       ->group(server);
+  AddConnection(solve, &s.connection, server);
 
   AddFormat(solve, &s.json,
             "text: a table; json: the protobuf JSON of the batch response "
@@ -395,12 +481,13 @@ void CommandLine::AddSolveFlags(CLI::App* solve, bool for_export) {
       ->group("output");
   AddSwitch(solve, "--quiet", &s.quiet,
             "no progress and no save reports on stderr (a drift over the "
-            "limit is still reported)")
+            "limit and a result not saved are still reported)")
       ->group("output");
   if (for_export) {
     for (const char* name :
          {"--server", "--save", "--max-rms", "--max-residual", "--note",
-          "--request-id", "--timeout", "--format", "--robot-model-name"}) {
+          "--request-id", "--timeout", "--tls-ca", "--tls-cert", "--tls-key",
+          "--token-file", "--format", "--robot-model-name"}) {
       solve->remove_option(solve->get_option(name));
     }
   }
@@ -422,6 +509,7 @@ void CommandLine::AddLibraryCommands() {
               "give up after S seconds")
         ->type_name("S")
         ->group("server");
+    AddConnection(app, &l.connection, "server");
     return app;
   };
   auto verb = [&](CLI::App* parent, const std::string& name,
@@ -590,12 +678,32 @@ std::optional<int> CommandLine::Parse(const std::vector<std::string>& args,
       return flags::UsageError(*Leaf(), *why, err);
     }
   }
+  // The library commands (tools ..., models ...) take the connection flags
+  // on their parent; solve checks its own in CheckSolve, export has none.
+  if (command_ != Command::kNone && command_ != Command::kSolve &&
+      command_ != Command::kExport) {
+    if (std::optional<std::string> why = CheckConnection(library_.connection)) {
+      const bool tools = command_ == Command::kToolsList ||
+                         command_ == Command::kToolsShow ||
+                         command_ == Command::kToolsHistory ||
+                         command_ == Command::kToolsDelete ||
+                         command_ == Command::kToolsExport ||
+                         command_ == Command::kToolsImport;
+      return flags::UsageError(
+          *app_->get_subcommand(tools ? "tools" : "models"), *why, err);
+    }
+  }
   return std::nullopt;
 }
 
 std::optional<std::string> CommandLine::CheckSolve() const {
   const SolveFlags& s = solve_;
-  if (s.files.empty() && s.cad_tcp.empty()) return "no FILE given";
+  if (!s.cad_tcp.empty() && !s.cad_frame.empty()) {
+    return "--cad-tcp and --cad-frame both give the CAD TCP; give one";
+  }
+  if (s.files.empty() && s.cad_tcp.empty() && s.cad_frame.empty()) {
+    return "no FILE given";
+  }
   if (s.save && s.server.empty()) {
     return "--save stores in the tool library of a server: give --server";
   }
@@ -605,6 +713,13 @@ std::optional<std::string> CommandLine::CheckSolve() const {
   if (s.server.empty() && (s.max_rms_mm > 0.0 || s.max_residual_mm > 0.0 ||
                            !s.note.empty() || s.timeout_s > 0.0)) {
     return "--max-rms, --max-residual, --note and --timeout need --server";
+  }
+  if (s.server.empty() && s.connection.any()) {
+    return "--tls-ca, --tls-cert, --tls-key and --token-file are for a "
+           "server: give --server";
+  }
+  if (std::optional<std::string> why = CheckConnection(s.connection)) {
+    return why;
   }
   if (!s.pin.empty() && !s.reference_tcp.empty()) {
     return "--pin and --reference-tcp are two different methods; give one";

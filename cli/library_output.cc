@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/time.h"
 #include "cli/table.h"
+#include "proto/result_util.h"
 
 namespace tcpcal::cli {
 namespace {
@@ -45,17 +46,28 @@ std::string MaxStddev(const v1::ToolRecord& r) {
 std::string DriftCell(const v1::ToolRecord& r) {
   const v1::Drift& d = r.drift();
   if (r.kind() == v1::RECORD_KIND_DELETION || !d.has_previous()) return "-";
-  return absl::StrCat(Fixed(d.distance_mm(), 3), " mm, ", Fixed(d.sigmas(), 1),
-                      " sigma", d.exceeds_limit() ? " (over the limit)" : "");
+  std::string cell =
+      absl::StrCat(Fixed(d.distance_mm(), 3), " mm, ", Fixed(d.sigmas(), 1),
+                   " sigma", d.exceeds_limit() ? " (over the limit)" : "");
+  if (d.has_rotation()) {
+    absl::StrAppend(&cell, "; ", Fixed(d.rotation().angle_deg(), 3), " deg, ",
+                    Fixed(d.rotation().sigmas(), 1), " sigma");
+  }
+  return cell;
 }
 
 }  // namespace
 
 std::string DriftText(const v1::Drift& drift) {
   if (!drift.has_previous()) return "";
-  return absl::StrCat(Fixed(drift.distance_mm(), 3), " mm, ",
-                      Fixed(drift.sigmas(), 1), " sigma from revision ",
-                      drift.previous_revision());
+  std::string text = absl::StrCat(
+      Fixed(drift.distance_mm(), 3), " mm, ", Fixed(drift.sigmas(), 1),
+      " sigma from revision ", drift.previous_revision());
+  if (drift.has_rotation()) {
+    absl::StrAppend(&text, ", turned ", Fixed(drift.rotation().angle_deg(), 3),
+                    " deg (", Fixed(drift.rotation().sigmas(), 1), " sigma)");
+  }
+  return text;
 }
 
 std::string ToolTable(const std::vector<v1::ToolRecord>& records,
@@ -96,7 +108,8 @@ std::string ToolTable(const std::vector<v1::ToolRecord>& records,
     out +=
         "; drift: the TCP's move from the previous revision,\nin mm and in "
         "standard deviations (sigma) of the two revisions' combined\n"
-        "uncertainty along the move";
+        "uncertainty along the move, then the tool frame's turn in degrees "
+        "and sigma\nwhere both revisions have one";
   }
   out += ")\n";
   return out;
@@ -124,6 +137,20 @@ std::string ToolDetails(const v1::ToolRecord& r) {
         " mm (3D tip miss over the inliers)\nspread     ",
         Fixed(r.max_orientation_spread_deg(), 1),
         " deg (the largest angle between two approach orientations)\n");
+    if (r.has_tool_frame() && r.tool_frame().has_rotation()) {
+      const v1::ToolFrame& f = r.tool_frame();
+      absl::StrAppend(&out, "frame      ", Fixed(f.kuka_abc().a(), 4), " ",
+                      Fixed(f.kuka_abc().b(), 4), " ",
+                      Fixed(f.kuka_abc().c(), 4),
+                      " deg (KUKA A, B, C, flange -> tool), ",
+                      StatusName(f.status()), "\n");
+      if (f.rotation_stddev_deg_size() == 3) {
+        absl::StrAppend(&out, "frame sd   ", Fixed(f.rotation_stddev_deg(0), 4),
+                        " ", Fixed(f.rotation_stddev_deg(1), 4), " ",
+                        Fixed(f.rotation_stddev_deg(2), 4),
+                        " deg (about the tool's x, y, z)\n");
+      }
+    }
     const std::string drift = DriftText(r.drift());
     absl::StrAppend(&out, "drift      ", drift.empty() ? "-" : drift,
                     r.drift().exceeds_limit() ? " (over the limit)" : "", "\n");

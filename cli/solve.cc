@@ -3,6 +3,7 @@
 #include <memory>
 #include <optional>
 
+#include "Eigen/Geometry"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "cli/output.h"
@@ -10,6 +11,7 @@
 #include "engine/convert.h"
 #include "io/approach_log.h"
 #include "io/robot_model_file.h"
+#include "solver/rotation.h"
 
 namespace tcpcal::cli {
 namespace {
@@ -60,6 +62,7 @@ void ApplyFlags(const SolveFlags& flags, v1::Problem* problem) {
   options->set_sigma_mm(flags.sigma_mm);
   options->set_outlier_threshold_sigma(flags.outlier_threshold_sigma);
   options->set_formulation(ToProto(flags.formulation));
+  options->set_jog_sigma_mm(flags.jog_sigma_mm);
   if (problem->robot().empty()) problem->set_robot(flags.robot);
   if (problem->tool().empty()) problem->set_tool(flags.tool);
   if (!flags.reference_tcp.empty()) {
@@ -82,6 +85,25 @@ void ApplyFlags(const SolveFlags& flags, v1::Problem* problem) {
     cad->set_sigma_mm(sigma);
     if (sigma == 0.0) problem->set_method(v1::METHOD_DIRECT_CAD);
   }
+  if (!flags.cad_frame.empty()) {
+    const std::vector<double>& f = flags.cad_frame;
+    const bool with_sigma = f.size() == 8;
+    v1::KnownTcp* cad = problem->mutable_cad_tcp();
+    *cad->mutable_tcp() = ToVector(f);
+    cad->set_sigma_mm(with_sigma ? f[6] : 0.0);
+    Eigen::Matrix3d r;
+    std::string unused;  // Finite angles always make a rotation.
+    RotationFromKukaAbc(f[3], f[4], f[5], &r, &unused);
+    const Eigen::Quaterniond q(r);
+    v1::KnownFrame* frame = problem->mutable_cad_frame();
+    frame->mutable_rotation()->set_w(q.w());
+    frame->mutable_rotation()->set_x(q.x());
+    frame->mutable_rotation()->set_y(q.y());
+    frame->mutable_rotation()->set_z(q.z());
+    frame->set_sigma_deg(with_sigma ? f[7] : 0.0);
+    if (!with_sigma) problem->set_method(v1::METHOD_DIRECT_CAD);
+  }
+  problem->set_free_spin(flags.free_spin);
 }
 
 // Joint-angle logs: reads the --robot-model file (at most once, into
@@ -178,7 +200,12 @@ int PrintResults(const SolveFlags& flags, const v1::BatchResponse& response,
   }
   if (refused) return kExitRefused;
   for (const v1::Result& r : response.results()) {
-    if (r.status() != v1::STATUS_OK) return kExitNotOk;
+    // A tool frame the poses do not determine is not OK either (--free-spin
+    // makes a 5D tool's frame OK).
+    if (r.status() != v1::STATUS_OK ||
+        (r.has_tool_frame() && r.tool_frame().status() != v1::STATUS_OK)) {
+      return kExitNotOk;
+    }
   }
   return kExitOk;
 }
@@ -206,6 +233,10 @@ int RunLocalSolve(const SolveFlags& flags, std::ostream& out, std::ostream& err,
   if (flags.cad_tcp.size() == 3 && !flags.files.empty()) {
     err << "tcpcal solve: note: --cad-tcp without SIGMA is taken as given; "
            "the poses of the logs are not used\n";
+  }
+  if (flags.cad_frame.size() == 6 && !flags.files.empty()) {
+    err << "tcpcal solve: note: --cad-frame without the sigmas is taken as "
+           "given; the poses of the logs are not used\n";
   }
   auto input_owner = std::make_unique<SolveInput>(ReadProblems(flags, err));
   auto response_owner = std::make_unique<v1::BatchResponse>();

@@ -12,8 +12,13 @@
 #include <thread>
 
 #include "absl/status/statusor.h"
+#include "server/admission.h"
+#include "server/auth.h"
 #include "server/echo_service.h"
+#include "server/http_server.h"
+#include "server/metrics.h"
 #include "server/service.h"
+#include "server/service_metrics.h"
 
 namespace grpc {
 class Server;
@@ -41,13 +46,42 @@ struct ServerConfig {
   int max_message_bytes = 16 << 20;
   ServiceLimits limits;
   // The EchoService, for measuring bare gRPC cost beside the real calls.
-  bool echo = true;
+  bool echo = false;
+
+  // TLS: the server's certificate chain and private key (PEM files). Both
+  // or neither; without them the port is plaintext.
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  // Mutual TLS: client certificates are required and verified against
+  // these CA certificates (PEM); needs tls_cert_file.
+  std::string tls_client_ca_file;
+  // Bearer tokens and their roles (auth.h); empty: no tokens, every caller
+  // is admin. A file others can read is refused.
+  std::string auth_tokens_file;
+  // Serve a non-loopback address without TLS (refused otherwise: tokens
+  // and tool data would cross the network in the clear).
+  bool allow_insecure_remote = false;
+  // gRPC's own memory for the server's connections (its read buffers);
+  // <= 0: gRPC's default (unbounded).
+  int64_t grpc_memory_bytes = int64_t{256} << 20;
+
+  // The HTTP front end (http_server.h): the JSON API, /metrics and the web
+  // page; off while http.listen is empty. Its TLS files and
+  // allow_insecure_remote are the ones above (Start copies them).
+  HttpConfig http;
 };
+
+// Whether a --listen address is a loopback one: 127.0.0.0/8, [::1],
+// localhost. Anything else (0.0.0.0, [::], a host name, an address of this
+// machine's network) is reachable from other machines.
+bool IsLoopbackListen(const std::string& listen);
 
 class Server {
  public:
-  // Opens the store, then binds and starts serving. Fails with the reason
-  // (database unopenable or unreachable, address in use, ...). While
+  // Checks the configuration (TLS files, the tokens file, a non-loopback
+  // address without TLS), opens the store, then binds and starts serving.
+  // Fails with the reason (a bad file, database unopenable or unreachable,
+  // the port in use by another process or server, ...). While
   // serving, health (grpc.health.v1, service "") follows the store: SERVING
   // while it answers, NOT_SERVING while it does not, so that balancing
   // clients avoid this server until its database is back.
@@ -58,6 +92,11 @@ class Server {
   int port() const { return port_; }
   // HOST:PORT actually bound.
   const std::string& address() const { return address_; }
+  // The HTTP front end's http://HOST:PORT/, or empty without one.
+  std::string http_url() const { return http_ ? http_->url() : ""; }
+
+  // The server's metrics, as /metrics renders them.
+  const metrics::Registry& metrics() const { return registry_; }
 
   // Health turns NOT_SERVING (for good), new calls are refused, calls in flight
   // get until grace to finish and are then cancelled (their solves stop), the
@@ -66,15 +105,25 @@ class Server {
 
  private:
   Server() = default;
+  // The gauges read at each scrape: pools, streams, memory.
+  void AddGauges();
   // The health thread: pings the store every interval, sets health.
   void WatchStore(std::chrono::milliseconds interval);
 
+  // Declared first, so that it outlives everything that counts into it.
+  metrics::Registry registry_;
+  std::unique_ptr<ServiceMetrics> service_metrics_;
   std::unique_ptr<Store> store_;
+  std::unique_ptr<Authenticator> auth_;
+  std::unique_ptr<Admission> admission_;
   std::unique_ptr<WorkPool> solver_;
-  std::unique_ptr<WorkPool> library_;
+  std::unique_ptr<WorkPool> library_reads_;
+  std::unique_ptr<WorkPool> library_writes_;
   std::unique_ptr<CalibrationServiceImpl> calibration_;
   std::unique_ptr<EchoServiceImpl> echo_;
   std::unique_ptr<grpc::Server> server_;
+  // After server_: its in-process channel reaches server_.
+  std::unique_ptr<HttpServer> http_;
   int port_ = 0;
   std::string address_;
   bool shut_down_ = false;

@@ -42,7 +42,8 @@ tcpcal_add_test(statistics_test SOURCES statistics_test.cc LIBS tcpcal::solver)
 foreach(unit
     cost_functions linear_model
     pivot_model pairwise_model base_tool direct_input repetitions
-    robust_fit observability covariance solve)
+    robust_fit observability covariance solve
+    frame_rows frame_solve frame_monte_carlo)
   tcpcal_add_test(${unit}_test SOURCES ${unit}_test.cc
     LIBS tcpcal::solver tcpcal::testing Ceres::ceres)
 endforeach()
@@ -61,7 +62,13 @@ tcpcal_add_test(approach_log_test DATASETS SOURCES approach_log_test.cc
   LIBS tcpcal::io tcpcal::testing)
 tcpcal_add_test(robot_model_file_test DATASETS SOURCES robot_model_file_test.cc
   LIBS tcpcal::io tcpcal::engine tcpcal::testing)
-tcpcal_add_test(engine_test SOURCES engine_test.cc LIBS tcpcal::engine)
+tcpcal_add_test(engine_test SOURCES engine_test.cc
+  LIBS tcpcal::engine tcpcal::testing)
+# No input takes the process down: hostile problems (hostile_inputs.h)
+# with every loss and formulation through the edge and the solver, the
+# guard in front of Ceres and the last guard of Solve().
+tcpcal_add_test(hostile_input_test SOURCES hostile_input_test.cc
+  LIBS tcpcal::engine tcpcal::solver tcpcal::testing Ceres::ceres)
 tcpcal_add_test(datasets_test DATASETS SOURCES datasets_test.cc
   LIBS tcpcal::io tcpcal::engine)
 tcpcal_add_test(output_test DATASETS SOURCES output_test.cc LIBS tcpcal::cli)
@@ -100,6 +107,21 @@ tcpcal_add_test(model_cache_test SOURCES model_cache_test.cc
 tcpcal_add_test(server_test DATASETS SOURCES server_test.cc
   LIBS tcpcal::service tcpcal::client tcpcal::testing tcpcal_test_health)
 
+# Access control and transport security: TLS, mutual TLS, tokens and
+# roles, saved_by, pages, names, a locked store (certificates made by the
+# test with openssl).
+tcpcal_add_test(security_test DATASETS SOURCES security_test.cc
+  LIBS tcpcal::service tcpcal::client tcpcal::testing SQLite::SQLite3)
+add_dependencies(security_test tcpcal)
+
+# The issue's hostile requests against tcpcal-server as a process with its
+# default flags: statuses, messages, the server staying up, peak memory.
+tcpcal_add_test(hostile_test DATASETS SOURCES hostile_test.cc
+  LIBS tcpcal::client tcpcal::testing SQLite::SQLite3)
+target_compile_definitions(hostile_test PRIVATE
+  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
+add_dependencies(hostile_test tcpcal_server)
+
 # tcpcal-server as a process (signals, restarts) and the CLI against it.
 tcpcal_add_test(server_process_test DATASETS SOURCES server_process_test.cc
   LIBS tcpcal::client tcpcal::testing tcpcal_test_health SQLite::SQLite3)
@@ -107,6 +129,14 @@ target_compile_definitions(server_process_test PRIVATE
   TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>"
   TCPCAL_EXAMPLE="$<TARGET_FILE:calibrate_file>")
 add_dependencies(server_process_test tcpcal_server tcpcal calibrate_file)
+
+# The crash inputs of hostile_inputs.h through tcpcal-server as a process
+# and through the CLI, locally and with --server.
+tcpcal_add_test(hostile_input_server_test DATASETS
+  SOURCES hostile_input_server_test.cc LIBS tcpcal::client tcpcal::testing)
+target_compile_definitions(hostile_input_server_test PRIVATE
+  TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
+add_dependencies(hostile_input_server_test tcpcal_server tcpcal)
 
 # The client's target lists and request ids (no server).
 tcpcal_add_test(client_test SOURCES client_test.cc LIBS tcpcal::client)
@@ -154,8 +184,14 @@ add_test(NAME check_datasets_joints
 add_test(NAME check_bad_inputs
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/contract/check_bad_inputs.py
           $<TARGET_FILE:tcpcal> -- ${TCPCAL_DATASETS_DIR}/bad)
+# The tool frame (stage 2): TCP and rotation against the truth files'
+# Cramer-Rao bounds, the 5D spin named, malformed orientation rows refused
+# by line.
+add_test(NAME check_frame
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/contract/check_frame.py
+          $<TARGET_FILE:tcpcal> -- ${TCPCAL_DATASETS_DIR}/frame)
 set_tests_properties(check_datasets check_datasets_joints check_bad_inputs
-  PROPERTIES TIMEOUT 300)
+  check_frame PROPERTIES TIMEOUT 300)
 
 # The optional extra: the same checks from the data source beside the
 # checkout (../shared, if there), on its own datasets. Skipped without it.
@@ -177,3 +213,23 @@ tcpcal_add_test(controllers_cli_test DATASETS SOURCES controllers_cli_test.cc
 target_compile_definitions(controllers_cli_test PRIVATE
   TCPCAL_SERVER="$<TARGET_FILE:tcpcal_server>")
 add_dependencies(controllers_cli_test tcpcal tcpcal_server)
+
+# The server's metrics registry (its text checked by a strict parser of the
+# Prometheus format, prometheus_text.cc) and the HTTP front end end to end:
+# the JSON API against gRPC, /metrics after known calls, the page's files.
+tcpcal_add_test(metrics_test SOURCES metrics_test.cc prometheus_text.cc
+  LIBS tcpcal::service tcpcal::testing)
+tcpcal_add_test(http_server_test SOURCES http_server_test.cc prometheus_text.cc
+  LIBS tcpcal::service tcpcal::client tcpcal::testing PkgConfig::HTTPLIB)
+
+# The web page in Debian's headless Chromium (chromium, chromium-driver,
+# python3-selenium), against tcpcal-server --http filled through the CLI;
+# skipped (exit 77) where they are not installed. It prints the first paint
+# of a 1,000-tool fleet; it asserts nothing about time.
+add_test(NAME web_browser_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/web_browser_test.py
+          --server $<TARGET_FILE:tcpcal_server>
+          --cli $<TARGET_FILE:tcpcal>
+          --datasets ${TCPCAL_DATASETS_DIR})
+set_tests_properties(web_browser_test PROPERTIES TIMEOUT 300
+  SKIP_RETURN_CODE 77)

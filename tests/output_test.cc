@@ -31,11 +31,13 @@ namespace fs = std::filesystem;
 const fs::path kDatasets = fs::path(TCPCAL_DATASETS_DIR);
 
 // Every problem of the shared datasets (and the bad ones that parse), so
-// that every status and field shape is in the batch.
+// that every status and field shape is in the batch: the tool frames of
+// frame/ too.
 v1::BatchResponse EveryResult() {
   v1::BatchResponse response;
   for (const fs::path& folder :
-       {kDatasets, kDatasets / "bad", kDatasets / "real"}) {
+       {kDatasets, kDatasets / "bad", kDatasets / "real", kDatasets / "frame",
+        kDatasets / "frame" / "bad"}) {
     for (const auto& entry : fs::directory_iterator(folder)) {
       if (entry.path().extension() != ".csv") continue;
       absl::StatusOr<ApproachLog> log = ReadApproachLog(entry.path().string());
@@ -58,6 +60,12 @@ TEST(BatchToJson, PrintsTheSameBytesAsProtobufsPrinter) {
   EXPECT_TRUE(statuses[v1::STATUS_OK]);
   EXPECT_TRUE(statuses[v1::STATUS_UNDERDETERMINED]);
   EXPECT_TRUE(statuses[v1::STATUS_INVALID_INPUT]);
+  bool frame_statuses[v1::Status_ARRAYSIZE] = {};
+  for (const v1::Result& r : response.results()) {
+    if (r.has_tool_frame()) frame_statuses[r.tool_frame().status()] = true;
+  }
+  EXPECT_TRUE(frame_statuses[v1::STATUS_OK]);
+  EXPECT_TRUE(frame_statuses[v1::STATUS_UNDERDETERMINED]);
   std::string error;
   const std::string expected = ProtobufJson(response, &error);
   ASSERT_EQ(error, "");
@@ -150,6 +158,53 @@ TEST(ToTable, ManyOutliersGiveTheCountAndTheFirstOnes) {
   for (const std::string& l : Lines(table)) EXPECT_LE(l.size(), 130u) << l;
 }
 
+// A result with a tool frame: A, B, C and the standard deviations about
+// the tool's axes, "free" about an unobservable one.
+v1::ToolFrame Frame(bool five_d) {
+  v1::ToolFrame f;
+  f.set_status(five_d ? v1::STATUS_UNDERDETERMINED : v1::STATUS_OK);
+  f.set_message(five_d ? "only the tool's z axis is taught" : "determined");
+  f.mutable_rotation()->set_w(1.0);
+  f.mutable_kuka_abc()->set_a(-86.05127);
+  f.mutable_kuka_abc()->set_b(-35.02431);
+  f.mutable_kuka_abc()->set_c(153.88687);
+  for (double sd : {0.05477, 0.02441, 0.02502}) f.add_rotation_stddev_deg(sd);
+  if (five_d) f.add_unobservable_rotation_axes()->set_z(1.0);
+  return f;
+}
+
+TEST(ToTable, ToolFramesInASecondTableOnlyWhenThereAreAny) {
+  v1::BatchResponse response;
+  *response.add_results() = OkResult(1, 2, 3);
+  v1::Result& five_d = *response.add_results() = OkResult(4, 5, 6);
+  five_d.set_tool("nozzle");
+  const std::string tcp_only = ToTable(response);
+  EXPECT_EQ(tcp_only.find("frame"), std::string::npos) << tcp_only;
+  *response.mutable_results(0)->mutable_tool_frame() = Frame(false);
+  *response.mutable_results(1)->mutable_tool_frame() = Frame(true);
+  const std::string table = ToTable(response);
+  ASSERT_EQ(table.substr(0, tcp_only.size()), tcp_only);
+  const std::vector<std::string> lines = Lines(table.substr(tcp_only.size()));
+  ASSERT_GE(lines.size(), 4u) << table;
+  EXPECT_EQ(lines[0], "");
+  EXPECT_EQ(lines[1],
+            "robot  tool     frame             A [deg]   B [deg]   C [deg]  sd "
+            "rx [deg]  sd ry [deg]  sd rz [deg]");
+  EXPECT_EQ(lines[2],
+            "r1     gripper  OK               -86.0513  -35.0243  153.8869     "
+            "  0.0548       0.0244       0.0250");
+  EXPECT_EQ(lines[3],
+            "r1     nozzle   UNDERDETERMINED  -86.0513  -35.0243  153.8869     "
+            "  0.0548       0.0244         free");
+  EXPECT_NE(table.find("r1/nozzle: OK: \n  tool frame: UNDERDETERMINED: only "
+                       "the tool's z axis is taught\n  rotation not "
+                       "determined about (0.0000, 0.0000, 1.0000) (tool "
+                       "frame)\n"),
+            std::string::npos)
+      << table;
+  EXPECT_EQ(table.find("r1/gripper:"), std::string::npos) << table;
+}
+
 v1::ToolRecord Record(int revision, double drift_sigmas, bool over) {
   v1::ToolRecord r;
   r.set_robot("cell7");
@@ -202,6 +257,30 @@ TEST(ToolTable, SpellsOutItsColumnsAndDriftInSigma) {
             std::string::npos)
       << details;
   EXPECT_NE(details.find("tcp        22.1449 9.0857 10620.1000 mm"),
+            std::string::npos)
+      << details;
+  EXPECT_EQ(details.find("\nframe"), std::string::npos) << details;
+}
+
+TEST(ToolTable, TheFramesTurnBesideTheTcpsDrift) {
+  v1::ToolRecord r = Record(2, 3.25, false);
+  *r.mutable_tool_frame() = Frame(false);
+  r.mutable_drift()->mutable_rotation()->set_angle_deg(0.0412);
+  r.mutable_drift()->mutable_rotation()->set_sigmas(1.26);
+  const std::string history = cli::ToolTable({Record(1, 0, false), r}, true);
+  EXPECT_NE(history.find("0.412 mm, 3.2 sigma; 0.041 deg, 1.3 sigma"),
+            std::string::npos)
+      << history;
+  const std::string details = cli::ToolDetails(r);
+  EXPECT_NE(details.find("drift      0.412 mm, 3.2 sigma from revision 1, "
+                         "turned 0.041 deg (1.3 sigma)\n"),
+            std::string::npos)
+      << details;
+  EXPECT_NE(details.find("frame      -86.0513 -35.0243 153.8869 deg (KUKA A, "
+                         "B, C, flange -> tool), OK\n"),
+            std::string::npos)
+      << details;
+  EXPECT_NE(details.find("frame sd   0.0548 0.0244 0.0250 deg"),
             std::string::npos)
       << details;
 }

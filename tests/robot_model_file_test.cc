@@ -202,6 +202,62 @@ TEST(UrdfModel, UnknownOrMisplacedLinksAreRefused) {
             "arm.urdf: no revolute joints between link 'l2' and link 'tip'");
 }
 
+// A link that is its own parent or ancestor is refused with the joint's
+// line, before urdfdom sees it: urdfdom refused these too, but the cycle of
+// shared_ptrs it had built leaked every link (LeakSanitizer, found by
+// fuzz/robot_model_fuzzer; its input is in fuzz/robot_model_corpus).
+TEST(UrdfModel, JointCyclesAreRefusedWithTheirLine) {
+  std::string own_child = Arm();
+  const std::string j2_child = "<parent link=\"l1\"/><child link=\"l2\"/>";
+  ASSERT_NE(own_child.find(j2_child), std::string::npos);
+  own_child.replace(own_child.find(j2_child), j2_child.size(),
+                    "<parent link=\"l1\"/><child link=\"l1\"/>");
+  EXPECT_EQ(UrdfRefusal(own_child),
+            "arm.urdf:13: joint 'j2': link 'l1' is its own parent");
+
+  const std::string back =
+      "  <joint name=\"back\" type=\"fixed\">\n"
+      "    <parent link=\"tip\"/><child link=\"base\"/>\n"
+      "  </joint>\n";
+  const std::string refusal = UrdfRefusal(Arm("revolute", back));
+  EXPECT_TRUE(Contains(refusal,
+                       "is its own ancestor (the joints form a "
+                       "cycle)"))
+      << refusal;
+  EXPECT_TRUE(Contains(refusal, "arm.urdf:")) << refusal;
+
+  // A second parent for l2 (and with it the cycle l2 -> tip -> l2 that
+  // urdfdom built: found by the fuzzer too).
+  const std::string second_parent =
+      "  <joint name=\"again\" type=\"fixed\">\n"
+      "    <parent link=\"tip\"/><child link=\"l2\"/>\n"
+      "  </joint>\n";
+  EXPECT_EQ(UrdfRefusal(Arm("revolute", second_parent)),
+            "arm.urdf:23: joint 'again': link 'l2' is already the child of "
+            "joint 'j2' (line 13); a link has one parent (the links form a "
+            "tree)");
+}
+
+// Text that is not UTF-8 is refused before tinyxml reads it: a UTF-8 lead
+// byte cut short at the end made tinyxml read past the text
+// (AddressSanitizer, found by fuzz/robot_model_fuzzer; its input is in
+// fuzz/robot_model_corpus).
+TEST(UrdfModel, TextThatIsNotUtf8IsRefusedWithItsLine) {
+  std::string xml = Arm();
+  const size_t tip = xml.find("<link name=\"tip\"/>");
+  ASSERT_NE(tip, std::string::npos);
+  EXPECT_EQ(UrdfRefusal(xml.substr(0, tip) + "<link name=\"\xe9\xe9"),
+            "arm.urdf:6: not a text URDF file (invalid UTF-8 at byte " +
+                std::to_string(tip + 12) + "); save it as UTF-8 text");
+  EXPECT_EQ(
+      UrdfRefusal(xml.substr(0, tip) + std::string(1, '\0') + xml.substr(tip)),
+      "arm.urdf:6: not a text URDF file (NUL byte at byte " +
+          std::to_string(tip) + "); save it as UTF-8 text");
+  // UTF-8 itself is fine (a name in it).
+  xml.replace(xml.find("name=\"arm\""), 10, "name=\"bras \xc3\xa0\"");
+  EXPECT_TRUE(ParseRobotModel(xml, "arm.urdf").ok());
+}
+
 TEST(UrdfModel, UnsupportedJointsAreRefusedWithTheirLine) {
   // j2 starts on line 13 of Arm().
   EXPECT_EQ(UrdfRefusal(Arm("prismatic")),

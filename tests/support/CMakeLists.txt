@@ -8,7 +8,9 @@ add_library(tcpcal_testing
   postgres_cluster.cc
   server_process.cc
   synthetic.cc
+  synthetic_frame.cc
   temp_dir.cc
+  test_certs.cc
 )
 add_library(tcpcal::testing ALIAS tcpcal_testing)
 target_include_directories(tcpcal_testing PUBLIC ${PROJECT_SOURCE_DIR})
