@@ -286,8 +286,8 @@ CommandLine::CommandLine()
   AddChoice(
       solve, "--formulation", &s.formulation,
       {{"pivot", Formulation::kPivot}, {"pairwise", Formulation::kPairwise}},
-      "pivot: the TCP and one pin per group; pairwise: the paper's "
-      "(A_j - A_i) r = 0 over pose pairs (it takes no orientation rows)")
+      "pivot: the TCP and one pin per group; pairwise (no orientation "
+      "rows): the paper's (A_j - A_i) r = 0 over pose pairs")
       ->default_str("pivot")
       ->group(estimation);
 

@@ -669,7 +669,9 @@ TEST(RowErrorTest, RoleIsToolOrReference) {
   const std::string header = "role,x,y,z,qw,qx,qy,qz\n";
   EXPECT_EQ(
       OneRowError(header + "tool,1,2,3,1,0,0,0\ntoolz,1,2,3,1,0,0,0\n"),
-      "log.csv:3: column role: 'toolz' \u2014 expected tool or reference");
+      "log.csv:3: column role: 'toolz' \u2014 expected tool, reference, "
+      "origin, axis+x ... axis-z, a tool plane and side such as xy+y or xz-z, "
+      "or jog+x ... jog-z");
   const ApproachLog log = Parse(header +
                                 "Tool,1,2,3,1,0,0,0\n"
                                 "REFERENCE,1,2,3,1,0,0,0\n"
@@ -981,7 +983,10 @@ const std::map<std::string, BadExpectation>& BadExpectations() {
       {"unknown_role.csv",
        {"",
         {{"r1",
-          {":3: column role: 'toolz' \u2014 expected tool or reference"}}},
+          {":3: column role: 'toolz' \u2014 expected tool, reference, "
+           "origin, axis+x ... axis-z, a tool plane and side such as xy+y or "
+           "xz-z, "
+           "or jog+x ... jog-z"}}},
         {{"r1", 3}}}},
       {"empty.csv", {"empty.csv: no header line", {}, {}}},
       {"header_only.csv",

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -489,15 +490,6 @@ TEST_F(HttpServerTest, MetricsCountKnownCallsAndParse) {
           .ok());
   ASSERT_EQ(answered, 7);
 
-  httplib::Result scrape = Get("/metrics");
-  ASSERT_TRUE(scrape);
-  EXPECT_EQ(scrape->status, 200);
-  EXPECT_EQ(scrape->get_header_value("Content-Type"),
-            "text/plain; version=0.0.4; charset=utf-8");
-  absl::StatusOr<testing::Exposition> m =
-      testing::ParsePrometheusText(scrape->body);
-  ASSERT_TRUE(m.ok()) << m.status() << "\n" << scrape->body;
-
   const auto method = [](const std::string& name, const std::string& type) {
     return std::map<std::string, std::string>{
         {"grpc_service", "tcpcal.v1.CalibrationService"},
@@ -510,6 +502,31 @@ TEST_F(HttpServerTest, MetricsCountKnownCallsAndParse) {
     labels["grpc_code"] = code;
     return labels;
   };
+  // A stream is counted as handled in its reactor's OnDone, which gRPC may
+  // run after the client has seen the stream's status: scrape until the
+  // batch stream's end is counted (a bound, not a timing assertion).
+  std::optional<httplib::Result> scrape;
+  absl::StatusOr<testing::Exposition> m;
+  const auto give_up =
+      std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (true) {
+    scrape.emplace(Get("/metrics"));
+    ASSERT_TRUE(*scrape);
+    m = testing::ParsePrometheusText((*scrape)->body);
+    ASSERT_TRUE(m.ok()) << m.status() << "\n" << (*scrape)->body;
+    const absl::StatusOr<double> open = m->Value("tcpcal_open_streams");
+    const absl::StatusOr<double> batches =
+        m->Value("grpc_server_handled_total",
+                 with_code("CalibrateBatch", "OK", "bidi_stream"));
+    if ((open.ok() && *open == 0 && batches.ok() && *batches == 1) ||
+        std::chrono::steady_clock::now() > give_up) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ((*scrape)->status, 200);
+  EXPECT_EQ((*scrape)->get_header_value("Content-Type"),
+            "text/plain; version=0.0.4; charset=utf-8");
   // 4 saving solves, 5 plain ones, 1 underdetermined.
   const int calibrates = 4 + kSolves + 1;
   EXPECT_EQ(
