@@ -409,8 +409,8 @@ void CommandLine::AddSolveFlags(CLI::App* solve, bool for_export) {
   AddChoice(
       solve, "--formulation", &s.formulation,
       {{"pivot", Formulation::kPivot}, {"pairwise", Formulation::kPairwise}},
-      "pivot: the TCP and one pin per group; pairwise: the paper's "
-      "(A_j - A_i) r = 0 over pose pairs (it takes no orientation rows)")
+      "pivot: the TCP and one pin per group; pairwise (no orientation "
+      "rows): the paper's (A_j - A_i) r = 0 over pose pairs")
       ->default_str("pivot")
       ->group(estimation);
 
