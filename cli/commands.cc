@@ -86,9 +86,9 @@ void AddServer(CLI::App* app, std::string* server, const std::string& help) {
 
 constexpr char kExportExitStatus[] =
     "exit status: 0 every tool exported, 1 some tool not exported (its "
-    "problem not OK, or no such tool), 2 bad usage, an unreadable file or an "
-    "export the controller would refuse, 3 the server could not be reached "
-    "or failed the call.";
+    "problem or its tool frame not OK, or no such tool), 2 bad usage, an "
+    "unreadable file or an export the controller would refuse, 3 the server "
+    "could not be reached or failed the call.";
 
 constexpr char kImportExitStatus[] =
     "exit status: 0 every declaration imported, 1 some declaration refused "
@@ -287,10 +287,12 @@ CommandLine::CommandLine()
       "and writes, for each OK tool, the controller's own declaration: KUKA "
       "TOOL_DATA/TOOL_NAME lines for $config.dat, an ABB RAPID tooldata, a "
       "FANUC TP listing that sets UTOOL, a URScript set_tcp line. A comment "
-      "names each tool's robot, log, time and RMS. Without a calibrated "
-      "orientation the tool keeps the flange's orientation, and a comment "
-      "says so. A tool whose problem is not OK is not exported: its status "
-      "goes to stderr. To export the tool library's records instead: "
+      "names each tool's robot, log, time and RMS. A calibrated tool frame "
+      "(orientation rows, --cad-frame) is written with its rotation; without "
+      "one the tool keeps the flange's orientation, and a comment says so. A "
+      "tool whose problem, or whose tool frame, is not OK is not exported: "
+      "its status goes to stderr. To export the tool library's records "
+      "instead: "
       "`tcpcal tools export`.");
   export_app->footer(kExportExitStatus);
   AddExportFlags(export_app, &controller_);
@@ -560,8 +562,9 @@ void CommandLine::AddLibraryCommands() {
       "module or system file (tooldata declarations), a FANUC TP listing "
       "with UTOOL assignments (as `tcpcal export` writes them) or URScript "
       "set_tcp lines, and saves each tool under ROBOT as a record of kind "
-      "imported (method: direct input), so that the next calibration of the "
-      "tool reports its drift from the controller's data. Unused slots "
+      "imported (method: direct input), a rotated tool with its rotation as "
+      "the record's tool frame, so that the next calibration of the tool "
+      "reports its drift from the controller's data. Unused slots "
       "(all zero) are skipped; a malformed declaration is refused with its "
       "line, and the good ones are still saved.");
   tools_import->footer(kImportExitStatus);

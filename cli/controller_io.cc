@@ -1,5 +1,6 @@
 #include "cli/controller_io.h"
 
+#include <cmath>
 #include <fstream>
 #include <optional>
 #include <set>
@@ -9,6 +10,7 @@
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "cli/solve.h"
+#include "controllers/conventions.h"
 #include "proto/result_util.h"
 
 namespace tcpcal::cli {
@@ -21,14 +23,33 @@ std::string Iso8601(absl::Time time) {
 Eigen::Vector3d ToEigen(const v1::Vector3& v) { return {v.x(), v.y(), v.z()}; }
 
 // The tool's calibrated orientation (flange_from_tool), the one place it is
-// taken from, for results and records alike; nullopt: none calibrated, the
-// export writes the flange's orientation and says so.
-//
-// The tool frame (issue 12: Result.tool_frame, ToolRecord.tool_frame) is
-// not in this tree yet: until it is, no tool has a calibrated orientation.
+// taken from, for results and records alike (Result.tool_frame,
+// ToolRecord.tool_frame): nullopt when there is no tool frame, and the
+// export writes the flange's orientation and says so. A tool frame that is
+// not OK (an UNDERDETERMINED spin, a failed stage 2) or holds no usable
+// rotation is an error saying why: exporting it would hand the controller
+// an orientation the poses did not determine.
 template <typename ResultOrRecord>
-std::optional<Eigen::Quaterniond> ToolOrientation(const ResultOrRecord&) {
-  return std::nullopt;
+absl::StatusOr<std::optional<Eigen::Quaterniond>> ToolOrientation(
+    const ResultOrRecord& result_or_record) {
+  if (!result_or_record.has_tool_frame()) {
+    return std::optional<Eigen::Quaterniond>();
+  }
+  const v1::ToolFrame& frame = result_or_record.tool_frame();
+  if (frame.status() != v1::STATUS_OK) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("its tool frame is ", StatusName(frame.status()),
+                     frame.message().empty() ? "" : ": ", frame.message()));
+  }
+  const v1::Quaternion& q = frame.rotation();
+  const Eigen::Quaterniond rotation(q.w(), q.x(), q.y(), q.z());
+  const double norm = rotation.norm();
+  if (!frame.has_rotation() || !std::isfinite(norm) ||
+      std::abs(norm - 1.0) > 1e-6) {
+    return absl::FailedPreconditionError(
+        "its tool frame has no unit rotation quaternion");
+  }
+  return std::optional<Eigen::Quaterniond>(rotation.normalized());
 }
 
 void SetOrientation(const std::optional<Eigen::Quaterniond>& orientation,
@@ -57,11 +78,14 @@ controllers::Controller ToController(ControllerKind kind) {
 
 std::string NowIso8601() { return Iso8601(absl::Now()); }
 
-controllers::ToolData ToolDataFromResult(const v1::Result& result,
-                                         const std::string& calibrated_at) {
+absl::StatusOr<controllers::ToolData> ToolDataFromResult(
+    const v1::Result& result, const std::string& calibrated_at) {
+  absl::StatusOr<std::optional<Eigen::Quaterniond>> orientation =
+      ToolOrientation(result);
+  if (!orientation.ok()) return orientation.status();
   controllers::ToolData tool;
   tool.tcp_mm = ToEigen(result.tcp());
-  SetOrientation(ToolOrientation(result), &tool);
+  SetOrientation(*orientation, &tool);
   tool.source.tool = result.tool();
   tool.source.robot = result.robot();
   tool.source.log_file = result.source();
@@ -73,10 +97,14 @@ controllers::ToolData ToolDataFromResult(const v1::Result& result,
   return tool;
 }
 
-controllers::ToolData ToolDataFromRecord(const v1::ToolRecord& record) {
+absl::StatusOr<controllers::ToolData> ToolDataFromRecord(
+    const v1::ToolRecord& record) {
+  absl::StatusOr<std::optional<Eigen::Quaterniond>> orientation =
+      ToolOrientation(record);
+  if (!orientation.ok()) return orientation.status();
   controllers::ToolData tool;
   tool.tcp_mm = ToEigen(record.tcp());
-  SetOrientation(ToolOrientation(record), &tool);
+  SetOrientation(*orientation, &tool);
   tool.source.tool = record.tool();
   tool.source.robot = record.robot();
   tool.source.revision = static_cast<int>(record.revision());
@@ -105,10 +133,42 @@ v1::ToolRecord RecordFromToolData(const controllers::ToolData& tool,
   record.mutable_tcp()->set_z(tool.tcp_mm.z());
   record.set_source(file);
   record.set_note(note);
+  // A rotated tool keeps its rotation as the record's tool frame, in every
+  // convention the solver's frames carry; it was given, not estimated, so
+  // there is no covariance.
+  if (tool.orientation_taught) {
+    const Eigen::Matrix3d r = tool.flange_from_tool.normalized().matrix();
+    v1::ToolFrame* frame = record.mutable_tool_frame();
+    frame->set_status(v1::STATUS_OK);
+    frame->set_message("imported from the controller's tool data");
+    const Eigen::Quaterniond q = controllers::CanonicalQuaternion(r);
+    frame->mutable_rotation()->set_w(q.w());
+    frame->mutable_rotation()->set_x(q.x());
+    frame->mutable_rotation()->set_y(q.y());
+    frame->mutable_rotation()->set_z(q.z());
+    const controllers::EulerZyxDeg e = controllers::EulerZyxDegFromRotation(r);
+    frame->mutable_kuka_abc()->set_a(e.z);
+    frame->mutable_kuka_abc()->set_b(e.y);
+    frame->mutable_kuka_abc()->set_c(e.x);
+    frame->mutable_fanuc_wpr()->set_w(e.x);
+    frame->mutable_fanuc_wpr()->set_p(e.y);
+    frame->mutable_fanuc_wpr()->set_r(e.z);
+    const Eigen::Vector3d v = controllers::RotationVectorFromRotation(r);
+    frame->mutable_rotation_vector()->set_x(v.x());
+    frame->mutable_rotation_vector()->set_y(v.y());
+    frame->mutable_rotation_vector()->set_z(v.z());
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) frame->mutable_matrix()->add_m(r(i, j));
+    }
+  }
   return record;
 }
 
-bool KeepsOrientation(const v1::ToolRecord&) { return false; }
+bool KeepsOrientation(const v1::ToolRecord& record) {
+  absl::StatusOr<std::optional<Eigen::Quaterniond>> orientation =
+      ToolOrientation(record);
+  return orientation.ok() && orientation->has_value();
+}
 
 int WriteExport(const ControllerFlags& flags,
                 std::vector<controllers::ToolData> tools,
@@ -175,7 +235,17 @@ int RunLocalExport(const SolveFlags& solve, const ControllerFlags& flags,
   bool not_ok = false;
   for (const v1::Result& result : response.results()) {
     if (result.status() == v1::STATUS_OK) {
-      tools.push_back(ToolDataFromResult(result, calibrated_at));
+      absl::StatusOr<controllers::ToolData> tool =
+          ToolDataFromResult(result, calibrated_at);
+      if (tool.ok()) {
+        tools.push_back(*std::move(tool));
+        continue;
+      }
+      // The TCP is OK, its orientation is not: not exported either.
+      not_ok = true;
+      err << command << ": " << result.robot() << "/" << result.tool();
+      if (!result.source().empty()) err << " (" << result.source() << ")";
+      err << ": not exported, " << tool.status().message() << "\n";
       continue;
     }
     not_ok = true;

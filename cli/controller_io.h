@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/status/statusor.h"
 #include "cli/commands.h"
 #include "controllers/tool_data.h"
 #include "tcpcal/v1/calibration.pb.h"
@@ -19,18 +20,22 @@ namespace tcpcal::cli {
 controllers::Controller ToController(ControllerKind kind);
 
 // An OK result as a controller's tool: its TCP, its orientation where one
-// was calibrated (else the flange's, orientation_taught false), and its
-// source (tool, robot, log, time calibrated_at, RMS).
-controllers::ToolData ToolDataFromResult(const v1::Result& result,
-                                         const std::string& calibrated_at);
+// was calibrated (tool_frame; else the flange's, orientation_taught false),
+// and its source (tool, robot, log, time calibrated_at, RMS). A result
+// whose tool frame is not OK is an error saying why (FAILED_PRECONDITION).
+absl::StatusOr<controllers::ToolData> ToolDataFromResult(
+    const v1::Result& result, const std::string& calibrated_at);
 
 // A tool library record as a controller's tool, its source naming the
-// record's revision, source and save time.
-controllers::ToolData ToolDataFromRecord(const v1::ToolRecord& record);
+// record's revision, source and save time; its orientation from its
+// tool_frame, refused likewise when that frame is not OK.
+absl::StatusOr<controllers::ToolData> ToolDataFromRecord(
+    const v1::ToolRecord& record);
 
 // The record that `tools import` saves for a tool read from file: kind
 // IMPORTED, method DIRECT_CAD (direct input), tool the file's name of it,
-// the file as source.
+// the file as source, and for a rotated tool (orientation_taught) its
+// rotation as tool_frame (status OK, no covariance).
 v1::ToolRecord RecordFromToolData(const controllers::ToolData& tool,
                                   const std::string& robot,
                                   const std::string& file,

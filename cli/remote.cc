@@ -424,12 +424,26 @@ int RunToolsExport(const LibraryFlags& flags, const ControllerFlags& controller,
         << "'; `tcpcal tools list` lists the robots and tools\n";
     return kExitNotOk;
   }
+  // A record whose tool frame is not OK is not exported, and says why; the
+  // others are.
   std::vector<controllers::ToolData> tools;
+  bool not_ok = false;
   for (const v1::ToolRecord& record : records) {
-    tools.push_back(ToolDataFromRecord(record));
+    absl::StatusOr<controllers::ToolData> tool = ToolDataFromRecord(record);
+    if (!tool.ok()) {
+      err << "tcpcal tools export: " << record.robot() << "/" << record.tool()
+          << " revision " << record.revision() << ": not exported, "
+          << tool.status().message() << "\n";
+      not_ok = true;
+      continue;
+    }
+    tools.push_back(*std::move(tool));
   }
-  return WriteExport(controller, std::move(tools), "tcpcal tools export", out,
-                     err);
+  if (tools.empty()) return kExitNotOk;
+  const int code = WriteExport(controller, std::move(tools),
+                               "tcpcal tools export", out, err);
+  if (code != kExitOk) return code;
+  return not_ok ? kExitNotOk : kExitOk;
 }
 
 // The controller's name of an imported tool's slot: "TOOL_DATA[3]", ...
@@ -522,9 +536,7 @@ int RunToolsImport(const LibraryFlags& flags, const ControllerFlags& controller,
         RecordFromToolData(*tool, flags.robot, controller.file, flags.note);
     if (tool->orientation_taught && !KeepsOrientation(request.record())) {
       err << command << ": note: " << Slot(controller.controller, *tool) << " '"
-          << tool->name
-          << "': its rotation is not kept, only its TCP (the tool library "
-             "has no tool frame yet)\n";
+          << tool->name << "': its rotation is not kept, only its TCP\n";
     }
     std::vector<std::string> row = {
         Slot(controller.controller, *tool),

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -42,6 +43,13 @@ std::string Quoted(const fs::path& path) { return "'" + path.string() + "'"; }
 double AngleDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return Eigen::AngleAxisd(a.inverse() * b).angle() * 180.0 / M_PI;
 }
+
+Eigen::Quaterniond Rotation(const v1::ToolFrame& frame) {
+  const v1::Quaternion& q = frame.rotation();
+  return Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+}
+
+Eigen::Vector3d Tcp(const v1::Vector3& v) { return {v.x(), v.y(), v.z()}; }
 
 v1::BatchResponse SolveJson(const std::string& args) {
   const CommandRun run = Tcpcal("solve --quiet --format json " + args);
@@ -337,13 +345,12 @@ TEST_F(ControllersCliTest, ImportSavesTheGoodDeclarationsAndNamesTheBadLine) {
   EXPECT_NE(run.err.find(file.string() + ":6:"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("abc"), std::string::npos) << run.err;
   EXPECT_NE(run.err.find("not imported"), std::string::npos) << run.err;
-  // The unused slot is listed as skipped; the tool library keeps no tool
-  // frame yet, which the rotated gripper's note says.
+  // The unused slot is listed as skipped; the rotated gripper keeps its
+  // rotation (as the record's tool frame), so no note says otherwise.
   EXPECT_NE(run.err.find("skipped " + file.string() + ":5: TOOL_DATA[2]"),
             std::string::npos)
       << run.err;
-  EXPECT_NE(run.err.find("TOOL_DATA[4] 'gripper': its rotation is not kept"),
-            std::string::npos)
+  EXPECT_EQ(run.err.find("its rotation is not kept"), std::string::npos)
       << run.err;
   EXPECT_NE(run.out.find("torch"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("gripper"), std::string::npos) << run.out;
@@ -359,7 +366,17 @@ TEST_F(ControllersCliTest, ImportSavesTheGoodDeclarationsAndNamesTheBadLine) {
   EXPECT_NEAR(gripper.tcp().x(), -1.5, 1e-9);
   EXPECT_NEAR(gripper.tcp().y(), 2.25, 1e-9);
   EXPECT_NEAR(gripper.tcp().z(), 150.125, 1e-9);
+  // A 90: a quarter turn about the flange's z, kept as an OK tool frame.
+  ASSERT_TRUE(gripper.tool_frame().has_rotation()) << gripper.DebugString();
+  EXPECT_EQ(gripper.tool_frame().status(), v1::STATUS_OK);
+  EXPECT_LE(AngleDeg(Rotation(gripper.tool_frame()),
+                     Eigen::Quaterniond(Eigen::AngleAxisd(
+                         M_PI / 2, Eigen::Vector3d::UnitZ()))),
+            1e-9);
+  EXPECT_NEAR(gripper.tool_frame().kuka_abc().a(), 90.0, 1e-9);
+  // The torch's file rotation is the flange's: no tool frame.
   EXPECT_EQ(listed.tools(1).tool(), "torch");
+  EXPECT_FALSE(listed.tools(1).has_tool_frame());
   const CommandRun shown = Tcpcal("tools show r1 torch" + Server());
   EXPECT_NE(shown.out.find("imported"), std::string::npos) << shown.out;
 
@@ -436,6 +453,181 @@ TEST_F(ControllersCliTest, AFileWithoutDeclarationsIsRefused) {
                Server());
   EXPECT_EQ(run.code, 2);
   EXPECT_NE(run.err.find("/nonexistent/x.dat"), std::string::npos) << run.err;
+}
+
+// datasets/frame/: each log (frame_fleet.csv: its first robot's rows, a
+// controller's file being one robot's) with the flags of its .args file.
+struct FrameLog {
+  std::string name;
+  fs::path log;
+  std::string args;
+};
+
+std::vector<FrameLog> FrameLogs(const fs::path& tmp) {
+  std::vector<FrameLog> logs;
+  for (const fs::directory_entry& entry :
+       fs::directory_iterator(kDatasets / "frame")) {
+    const fs::path path = entry.path();
+    if (!entry.is_regular_file() || path.extension() != ".csv") continue;
+    FrameLog log{path.stem().string(), path, ""};
+    fs::path args = path;
+    args.replace_extension(".args");
+    if (fs::exists(args)) {
+      std::string line;
+      std::getline(std::ifstream(args) >> std::ws, line);
+      log.args = " " + line;
+    }
+    if (log.name == "frame_fleet") {
+      std::ifstream in(path);
+      std::string text, line;
+      while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#' || line.rfind("robot,", 0) == 0 ||
+            line.rfind("cell000,", 0) == 0) {
+          text += line + "\n";
+        }
+      }
+      log.log = tmp / "frame_fleet_cell000.csv";
+      WriteFile(log.log, text);
+    }
+    logs.push_back(log);
+  }
+  std::sort(logs.begin(), logs.end(), [](const FrameLog& a, const FrameLog& b) {
+    return a.name < b.name;
+  });
+  return logs;
+}
+
+// An export's tools parsed back against the results: each TCP within
+// 0.001 mm and each rotation within 0.001 degree of the tool frame's.
+void ExpectParsesBack(const Case& c, const std::string& text,
+                      const std::vector<v1::Result>& results) {
+  const controllers::ImportResult back =
+      controllers::Import(c.controller, text, "export");
+  EXPECT_TRUE(back.errors.empty()) << back.errors[0].ToString() << text;
+  ASSERT_EQ(back.tools.size(), results.size()) << text;
+  for (size_t i = 0; i < results.size(); ++i) {
+    const controllers::ToolData& tool = back.tools[i];
+    EXPECT_LE((tool.tcp_mm - Tcp(results[i].tcp())).norm(), kMaxMm) << text;
+    EXPECT_LE(
+        AngleDeg(tool.flange_from_tool, Rotation(results[i].tool_frame())),
+        kMaxDeg)
+        << text;
+  }
+  // The calibrated orientation is written, not the flange's.
+  EXPECT_EQ(text.find("orientation not calibrated"), std::string::npos) << text;
+}
+
+TEST(ControllersCli, ACalibratedToolFrameExportsAndParsesBack) {
+  const tcpcal::testing::ScopedTempDir tmp("tcpcal-controllers-cli-frame");
+  ASSERT_TRUE(tmp.ok()) << tmp.error();
+  const std::vector<FrameLog> logs = FrameLogs(tmp.path());
+  ASSERT_GE(logs.size(), 8u);
+  int exported = 0;
+  for (const FrameLog& log : logs) {
+    SCOPED_TRACE(log.name);
+    const std::string args = log.args + " " + Quoted(log.log);
+    const v1::BatchResponse solved = SolveJson(args);
+    ASSERT_GE(solved.results_size(), 1);
+    std::vector<v1::Result> results(solved.results().begin(),
+                                    solved.results().end());
+    bool frames_ok = true;
+    for (const v1::Result& r : results) {
+      ASSERT_EQ(r.status(), v1::STATUS_OK) << r.message();
+      ASSERT_TRUE(r.has_tool_frame());
+      frames_ok = frames_ok && r.tool_frame().status() == v1::STATUS_OK;
+    }
+    for (const Case& c : kControllers) {
+      SCOPED_TRACE(c.flags);
+      // ABB's load is one tool's: a log of several tools is left to the
+      // other controllers.
+      if (c.controller == Controller::kAbb && results.size() != 1) continue;
+      const CommandRun run = Tcpcal("export --quiet " + c.flags + args);
+      if (!frames_ok) {
+        // z_axis_only: one taught axis, its spin not determined.
+        EXPECT_EQ(run.code, 1) << run.err;
+        EXPECT_EQ(run.out, "");
+        EXPECT_NE(run.err.find("not exported, its tool frame is "
+                               "UNDERDETERMINED"),
+                  std::string::npos)
+            << run.err;
+        continue;
+      }
+      ASSERT_EQ(run.code, 0) << run.err;
+      ExpectParsesBack(c, run.out, results);
+      ++exported;
+    }
+  }
+  // Seven logs with an OK frame, on every controller but ABB for the
+  // fleet's two tools.
+  EXPECT_EQ(exported, 7 * 4 - 1);
+  // --free-spin makes the 5D tool's frame OK: it is exported then, with the
+  // convention's spin.
+  const std::string free_spin =
+      " --free-spin " + Quoted(kDatasets / "frame" / "z_axis_only.csv");
+  const v1::BatchResponse solved = SolveJson(free_spin);
+  ASSERT_EQ(solved.results_size(), 1);
+  ASSERT_EQ(solved.results(0).tool_frame().status(), v1::STATUS_OK);
+  const CommandRun run = Tcpcal("export --quiet --controller kuka" + free_spin);
+  ASSERT_EQ(run.code, 0) << run.err;
+  ExpectParsesBack(kControllers[0], run.out, {solved.results(0)});
+}
+
+TEST_F(ControllersCliTest, AToolFrameRoundTripsThroughTheLibrary) {
+  const std::string log = Quoted(kDatasets / "frame" / "kuka_abc_2point.csv");
+  ASSERT_EQ(Tcpcal("solve --quiet --save " + log + Server()).code, 0);
+  const v1::ToolRecord saved = ParseJson<v1::ToolRecord>(
+      Tcpcal("tools show --format json kr1 gun" + Server()).out);
+  ASSERT_EQ(saved.tool_frame().status(), v1::STATUS_OK);
+  v1::Result as_result;
+  *as_result.mutable_tcp() = saved.tcp();
+  *as_result.mutable_tool_frame() = saved.tool_frame();
+  for (const Case& c : kControllers) {
+    const std::string name = controllers::ControllerName(c.controller);
+    SCOPED_TRACE(name);
+    // The saved record exported...
+    const fs::path file = dir_.path() / ("frame." + name);
+    const CommandRun exported = Tcpcal("tools export --robot kr1 gun --out " +
+                                       Quoted(file) + " " + c.flags + Server());
+    ASSERT_EQ(exported.code, 0) << exported.err;
+    const std::string text = testing::ReadFile(file);
+    ExpectParsesBack(c, text, {as_result});
+    // ... imported under another robot keeps its frame ...
+    const std::string robot = "copy_" + name;
+    const CommandRun imported =
+        Tcpcal("tools import --controller " + name + " --robot " + robot + " " +
+               Quoted(file) + Server());
+    ASSERT_EQ(imported.code, 0) << imported.err;
+    EXPECT_NE(imported.out.find("rotated"), std::string::npos) << imported.out;
+    const v1::ListToolsResponse listed = ParseJson<v1::ListToolsResponse>(
+        Tcpcal("tools list --format json " + robot + Server()).out);
+    ASSERT_EQ(listed.tools_size(), 1);
+    const v1::ToolRecord& copy = listed.tools(0);
+    EXPECT_EQ(copy.kind(), v1::RECORD_KIND_IMPORTED);
+    EXPECT_LE((Tcp(copy.tcp()) - Tcp(saved.tcp())).norm(), kMaxMm);
+    ASSERT_EQ(copy.tool_frame().status(), v1::STATUS_OK);
+    EXPECT_LE(
+        AngleDeg(Rotation(copy.tool_frame()), Rotation(saved.tool_frame())),
+        kMaxDeg);
+    // ... and exported again, the same frame.
+    const CommandRun again =
+        Tcpcal("tools export --robot " + robot + " " + c.flags + Server());
+    ASSERT_EQ(again.code, 0) << again.err;
+    ExpectParsesBack(c, again.out, {as_result});
+  }
+  // A record whose frame is UNDERDETERMINED (saved all the same: its TCP is
+  // OK, the solve's exit status 1) is not exported, and says why.
+  ASSERT_EQ(Tcpcal("solve --quiet --save " +
+                   Quoted(kDatasets / "frame" / "z_axis_only.csv") + Server())
+                .code,
+            1);
+  const CommandRun run =
+      Tcpcal("tools export --controller kuka --robot irb2" + Server());
+  EXPECT_EQ(run.code, 1) << run.err;
+  EXPECT_EQ(run.out, "");
+  EXPECT_NE(run.err.find("irb2/nozzle revision 1: not exported, its tool "
+                         "frame is UNDERDETERMINED"),
+            std::string::npos)
+      << run.err;
 }
 
 }  // namespace
