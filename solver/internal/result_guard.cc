@@ -75,8 +75,7 @@ std::string FirstNonFinite(const SolveResult& r) {
   if (r.tool_frame) {
     const ToolFrameResult& t = *r.tool_frame;
     f.Matrix("tool_frame.tool_rotation", t.tool_rotation);
-    f.Matrix("tool_frame.rotation_covariance_rad2",
-             t.rotation_covariance_rad2);
+    f.Matrix("tool_frame.rotation_covariance_rad2", t.rotation_covariance_rad2);
     f.Matrix("tool_frame.covariance", t.covariance);
     f.Matrix("tool_frame.rotation_stddev_deg", t.rotation_stddev_deg);
     for (size_t k = 0; k < t.unobservable_axes_in_tool.size(); ++k) {
